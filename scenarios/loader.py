@@ -1,0 +1,194 @@
+"""Read scenario files: bundled names or paths, strict YAML, dotted-key overrides, clear errors."""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from scenarios.errors import InputError
+from scenarios.schema import Scenario, check_consistency
+
+DEFAULT_SCENARIO = "paper-perpendicular"
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """SafeLoader that rejects duplicate keys (PyYAML silently keeps the last one)."""
+
+
+def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None,
+                f"duplicate key {key!r} (first on line {seen[key] + 1}); each key may appear once",
+                key_node.start_mark)
+        seen[key] = key_node.start_mark.line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+# YAML 1.1 reads 1e-9 as a string (it wants 1.0e-9); users write tolerances the short way.
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def bundled_names() -> list[str]:
+    """Names of the scenarios shipped with semipark."""
+    library = resources.files("scenarios") / "library"
+    return sorted(p.name[:-5] for p in library.iterdir() if p.name.endswith(".yaml"))
+
+
+def _resolve(name_or_path: str | Path) -> tuple[str, str]:
+    """(label for messages, YAML text)."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists() or "/" in str(name_or_path):
+        try:
+            return str(candidate), candidate.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise InputError(f"{candidate}: no such file; give a scenario file or one of the "
+                             f"bundled names: {', '.join(bundled_names())}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"{candidate}: cannot read the file ({exc})") from None
+    name = str(name_or_path)
+    if name not in bundled_names():
+        close = difflib.get_close_matches(name, bundled_names(), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise InputError(f"{name}: no such file or bundled scenario{hint}; bundled: "
+                         f"{', '.join(bundled_names())}")
+    text = (resources.files("scenarios") / "library" / f"{name}.yaml").read_text(encoding="utf-8")
+    return f"{name} (bundled)", text
+
+
+def _parse_yaml(label: str, text: str) -> dict[str, Any]:
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise InputError(f"{label}:{where}: not valid YAML: {problem}") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{label}: a scenario is a YAML mapping of keys (name, start, goal, slot, "
+                         f"...), got {type(data).__name__}")
+    return data
+
+
+def _model_at(path: Sequence[str]) -> type[BaseModel] | None:
+    """The schema section at a dotted path (None where the path leaves the schema)."""
+    model: type[BaseModel] = Scenario
+    for part in path:
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        sub = field.annotation
+        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+            return None
+        model = sub
+    return model
+
+
+def _allowed_keys(path: Sequence[str]) -> list[str]:
+    model = _model_at(path)
+    return list(model.model_fields) if model else []
+
+
+def _unknown_key_message(path: Sequence[str]) -> str:
+    allowed = _allowed_keys(path[:-1])
+    close = difflib.get_close_matches(str(path[-1]), allowed, n=1, cutoff=0.5)
+    hint = f"; did you mean {'.'.join([*path[:-1], close[0]])!r}?" if close else ""
+    return f"unknown key{hint}; allowed here: {', '.join(allowed)}"
+
+
+def _format_validation(label: str, error: ValidationError) -> str:
+    lines = []
+    for item in error.errors():
+        path = [str(p) for p in item["loc"]]
+        key = ".".join(path) or "(top level)"
+        kind = item["type"]
+        if kind == "extra_forbidden":
+            text = _unknown_key_message(path)
+        elif kind == "missing":
+            text = "required key is missing"
+        elif kind == "finite_number":
+            text = f"must be a finite number, got {item.get('input')!r}"
+        else:
+            text = f"{item['msg']}, got {item.get('input')!r}"
+        lines.append(f"{label}: {key}: {text}")
+    more = f" (and {len(lines) - 1} more problem(s))" if len(lines) > 1 else ""
+    return lines[0] + more + ("\n" + "\n".join(lines[1:]) if len(lines) > 1 else "")
+
+
+def _apply_override(label: str, data: dict[str, Any], assignment: str) -> None:
+    key, sep, raw = assignment.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise InputError(f"--set {assignment!r}: expected KEY=VALUE with a dotted key, "
+                         f"e.g. start.heading_deg=17")
+    try:
+        value = yaml.load(raw, Loader=_StrictLoader)
+    except yaml.YAMLError:
+        raise InputError(f"--set {assignment!r}: the value is not valid YAML") from None
+    path = key.split(".")
+    node: dict[str, Any] = data
+    for depth, part in enumerate(path):
+        model = _model_at(path[:depth])
+        free_form = model is None  # inside a free dict such as solver_options
+        if not free_form and part not in _allowed_keys(path[:depth]):
+            raise InputError(f"{label}: --set {key}: {_unknown_key_message(path[:depth + 1])}")
+        if depth == len(path) - 1:
+            node[part] = value
+        else:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise InputError(f"{label}: --set {key}: {'.'.join(path[:depth + 1])} is not a "
+                                 f"section, it holds {child!r}")
+            node = child
+
+
+def _reject_nonfinite(label: str, data: Any, path: tuple[str, ...] = ()) -> None:
+    # pydantic's allow_inf_nan does not reach free-form dicts; NaN is never a valid setting.
+    if isinstance(data, dict):
+        for k, v in data.items():
+            _reject_nonfinite(label, v, (*path, str(k)))
+    elif isinstance(data, float) and not math.isfinite(data):
+        raise InputError(f"{label}: {'.'.join(path)}: must be a finite number, got {data!r}")
+
+
+def load(name_or_path: str | Path = DEFAULT_SCENARIO, overrides: Sequence[str] = ()) -> Scenario:
+    """Load a bundled scenario by name, or a YAML file by path, with ``KEY=VALUE`` overrides.
+
+    Raises
+    ------
+    InputError
+        With one message naming the file, the dotted key, what is wrong and what is allowed.
+    """
+    label, text = _resolve(name_or_path)
+    data = _parse_yaml(label, text)
+    for assignment in overrides:
+        _apply_override(label, data, assignment)
+    _reject_nonfinite(label, data)
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(_format_validation(label, exc)) from None
+    problems = check_consistency(scenario)
+    if problems:
+        key, text = problems[0]
+        raise InputError(f"{label}: {key}: {text}")
+    try:
+        scenario.vehicle_params()
+    except ValueError as exc:  # VehicleParams' own checks, in case the schema misses one
+        raise InputError(f"{label}: vehicle: {exc}") from None
+    return scenario
