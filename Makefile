@@ -21,7 +21,7 @@ run: $(STAMP)
 test: lint typecheck pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check $(PACKAGES) tests benchmarks
+	$(BIN)/ruff check $(PACKAGES) tests $(wildcard benchmarks notebooks)
 
 typecheck: $(STAMP)
 	$(BIN)/mypy $(PACKAGES)
