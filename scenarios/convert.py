@@ -1,0 +1,41 @@
+"""Scenario → the planner's and tracker's own settings (they never import scenarios)."""
+
+from __future__ import annotations
+
+import math
+
+from planner.settings import PlanSettings, PlanTask, Weights
+from scenarios.schema import Scenario
+from vehicle.simulate import Mismatch, Noise
+
+
+def plan_task(scenario: Scenario) -> PlanTask:
+    """The forward leg: start pose → goal pose, start curvature from the steering angle."""
+    s, g = scenario.start, scenario.goal
+    params = scenario.vehicle_params()
+    return PlanTask.from_degrees(
+        (s.x_m, s.y_m), s.heading_deg, (g.x_m, g.y_m), g.heading_deg,
+        heading_tolerance_deg=g.heading_tolerance_deg,
+        start_curvature=math.tan(math.radians(s.steer_deg)) / params.tractor_wheelbase_m,
+        min_radius_m=scenario.planner.min_radius_m,
+    )
+
+
+def plan_settings(scenario: Scenario) -> PlanSettings:
+    """Planner settings; the sharpness bound comes from this scenario's own vehicle."""
+    p = scenario.planner
+    sharpness = p.max_sharpness_per_m2
+    if sharpness is None:
+        sharpness = scenario.vehicle_params().max_sharpness_per_m2
+    return PlanSettings(model=p.model, continuity=p.continuity, max_sharpness_per_m2=sharpness,
+                        weights=Weights(**p.weights.model_dump()), starts=p.starts,
+                        grid_per_segment=p.grid_per_segment, max_iter=p.max_iter,
+                        solver_options=dict(p.solver_options))
+
+
+def plant_mismatch(scenario: Scenario) -> Mismatch:
+    return Mismatch(**scenario.plant.mismatch.model_dump())
+
+
+def plant_noise(scenario: Scenario) -> Noise:
+    return Noise(**scenario.plant.noise.model_dump())
