@@ -1,0 +1,274 @@
+"""The closed loop: NMPC on measured states, the plant integrating the truth, phases in turn.
+
+Each control step the controller gets the plant's *measurement* (never the true state), the
+reference window of the current phase and the speed it applied last; the returned input is
+held over the step (zero-order hold). Phases end when their reference has come to rest and
+the truck has stopped. Whether the truck is parked is decided afterwards by independent
+checks of the final true state (:func:`parked_checks`), not by the solver.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from shapely.geometry.base import BaseGeometry
+
+from tracker.metrics import TrackMetrics, compute_metrics, thin_by_distance
+from tracker.nmpc import StepResult
+from tracker.reference import PhaseReference, Reference, RefWindow
+from tracker.settings import PHASES, TrackerSettings
+from vehicle.geometry import swept_envelope
+from vehicle.kinematics import hitch_angle, trailer_axle
+
+STATUSES = ("parked", "not_parked", "stopped_after_failures", "timeout")
+"""Possible :attr:`TrackResult.status` values."""
+
+
+class TrackingError(RuntimeError):
+    """Raised by :meth:`TrackResult.raise_for_status` when the run did not park the truck."""
+
+
+class Controller(Protocol):
+    """What :func:`run` needs from a controller (:class:`~tracker.nmpc.NmpcTracker`)."""
+
+    settings: TrackerSettings
+    N: int
+    dt: float
+
+    def step(self, x_meas: Any, ref: RefWindow, phase: str, v_prev: float) -> StepResult: ...
+
+    def reset(self) -> None: ...
+
+
+class PlantLike(Protocol):
+    """What :func:`run` needs from a plant (:class:`vehicle.simulate.Plant`)."""
+
+    state: np.ndarray
+
+    def step(self, u: Any, dt: float) -> np.ndarray: ...
+
+    def measure(self) -> np.ndarray: ...
+
+    def saturate(self, u: Any, dt: float) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """The closed-loop run.
+
+    Per-sample arrays have n + 1 rows (t = 0 .. end), per-step arrays n rows (step k acts on
+    [t_k, t_{k+1}]).
+    """
+
+    t: np.ndarray
+    """(n+1,) time [s]."""
+    state: np.ndarray
+    """(n+1, 5) true state (x, y, θ0, θ1, δ)."""
+    measured: np.ndarray
+    """(n+1, 5) what the controller saw."""
+    inputs: np.ndarray
+    """(n, 2) applied input (v, δ̇), zero-order hold over each step (after actuator limits)."""
+    phase: np.ndarray
+    """(n,) phase of each step ('forward', 'straighten', 'reverse', or 'braking' after
+    failures)."""
+    step_status: np.ndarray
+    """(n,) solver status of each step."""
+    iterations: np.ndarray
+    """(n,) solver iterations of each step."""
+    solve_time_s: np.ndarray
+    """(n,) solve wall time of each step [s]."""
+    fallback: np.ndarray
+    """(n,) True where the step applied the previous plan (failed solve)."""
+    phase_end: dict[str, int]
+    """Sample index at which each finished phase ended."""
+    metrics: TrackMetrics
+    """Errors, extremes and timings."""
+    status: str
+    """One of :data:`STATUSES`."""
+    reason: str
+    """Human-readable explanation of the status."""
+    parked: bool
+    """All independent checks of the final state passed."""
+    checks: dict[str, bool]
+    """Each parked check by name."""
+    envelope: BaseGeometry | None = field(default=None, repr=False)
+    """Swept envelope of both bodies over the run."""
+
+    @property
+    def success(self) -> bool:
+        """The truck completed the manoeuvre and is parked."""
+        return self.status == "parked"
+
+    def raise_for_status(self) -> TrackResult:
+        """Return self if successful, else raise :class:`TrackingError` with the reason."""
+        if not self.success:
+            raise TrackingError(f"tracking {self.status}: {self.reason}")
+        return self
+
+
+def parked_checks(final_state: np.ndarray, reference: Reference, clearance: float,
+                  settings: TrackerSettings) -> dict[str, bool]:
+    """The independent "parked" checks of the final true state against the tolerances."""
+    tol = settings.tolerances
+    slot = reference.slot
+    axle = trailer_axle(final_state, reference.lengths)
+    heading_err = (final_state[3] - slot.heading_rad + math.pi) % (2 * math.pi) - math.pi
+    stop_err = float(slot.station(axle)) - reference.stop_station
+    return {
+        "lateral": abs(float(slot.lateral(axle))) <= tol.lateral_m,
+        "heading": abs(math.degrees(heading_err)) <= tol.heading_deg,
+        "stop": abs(stop_err) <= tol.stop_m,
+        "hitch": abs(math.degrees(float(hitch_angle(final_state)))) <= tol.hitch_deg,
+        "clearance": math.isnan(clearance) or clearance > tol.clearance_m,
+    }
+
+
+class _Recorder:
+    def __init__(self, x_true: np.ndarray, x_meas: np.ndarray) -> None:
+        self.t = [0.0]
+        self.state = [x_true.copy()]
+        self.measured = [x_meas.copy()]
+        self.inputs: list[np.ndarray] = []
+        self.phase: list[str] = []
+        self.status: list[str] = []
+        self.iterations: list[int] = []
+        self.solve_time: list[float] = []
+        self.fallback: list[bool] = []
+
+    def add(self, u: np.ndarray, phase: str, status: str, iterations: int, solve_time: float,
+            fallback: bool, t: float, x_true: np.ndarray, x_meas: np.ndarray) -> None:
+        self.inputs.append(u.copy())
+        self.phase.append(phase)
+        self.status.append(status)
+        self.iterations.append(iterations)
+        self.solve_time.append(solve_time)
+        self.fallback.append(fallback)
+        self.t.append(t)
+        self.state.append(x_true.copy())
+        self.measured.append(x_meas.copy())
+
+
+def run(reference: Reference, controller: Controller, plant: PlantLike,
+        phases: tuple[str, ...] = PHASES, envelope: bool = True) -> TrackResult:
+    """Drive the manoeuvre in closed loop.
+
+    Parameters
+    ----------
+    reference
+        Path, slot and speed profiles (:class:`~tracker.reference.Reference`).
+    controller
+        The NMPC (built once; reused across runs after :meth:`reset`).
+    plant
+        The simulated truck; the controller sees only ``plant.measure()``.
+    phases
+        The phases to drive, in order (default all three; e.g. ``("forward",)`` for the
+        forward leg alone).
+    envelope
+        Compute the swept envelope and its clearance to the slot walls.
+
+    Returns
+    -------
+    TrackResult
+        Never raises on solver failure; see :attr:`TrackResult.status`.
+    """
+    for name in phases:
+        if name not in PHASES:
+            raise ValueError(f"phases must be drawn from {', '.join(map(repr, PHASES))}; "
+                             f"got {name!r}")
+    s = controller.settings
+    dt, N = controller.dt, controller.N
+    controller.reset()
+    accel = reference.accel_limit
+    rec = _Recorder(plant.state, plant.measure())
+    x_meas = rec.measured[0]
+    t, v_prev = 0.0, 0.0
+    phase_end: dict[str, int] = {}
+    status, reason = "", ""
+
+    def apply(u: np.ndarray, label: str, sr: StepResult | None) -> None:
+        nonlocal t, v_prev, x_meas
+        applied = plant.saturate(u, dt)
+        plant.step(applied, dt)
+        t += dt
+        v_prev = float(applied[0])
+        x_meas = plant.measure()
+        if sr is None:
+            rec.add(applied, label, "braking", 0, 0.0, False, t, plant.state, x_meas)
+        else:
+            rec.add(applied, label, sr.status, sr.iterations, sr.solve_time_s, sr.fallback, t,
+                    plant.state, x_meas)
+
+    def brake() -> None:
+        # Decelerate at the limit with the wheels held, until at rest (or out of time).
+        while abs(v_prev) > s.standstill_mps and t < s.max_time_s:
+            v = math.copysign(max(0.0, abs(v_prev) - accel * dt), v_prev)
+            apply(np.array([v, 0.0]), "braking", None)
+
+    for name in phases:
+        ref: PhaseReference = reference.phase(name, x_meas)
+        tau, braked = 0.0, False
+        while True:
+            if t >= s.max_time_s - 1e-9:
+                status = "timeout"
+                reason = f"max_time_s={s.max_time_s} reached in phase {name!r}"
+                break
+            window = ref.window(tau, N, dt)
+            sr = controller.step(x_meas, window, name, v_prev)
+            if sr.consecutive_failures >= s.max_consecutive_failures:
+                status = "stopped_after_failures"
+                reason = (f"{sr.consecutive_failures} consecutive solver failures in phase "
+                          f"{name!r} at t={t:.1f} s (last status: {sr.status}); truck stopped")
+                brake()
+                break
+            apply(sr.u, name, sr)
+            tau += dt
+            if name == "straighten" and not braked and _lined_up(x_meas, reference, s):
+                ref, braked = ref.braked_at(tau, reference.accel), True
+            if tau >= ref.duration - 1e-9:
+                at_rest = abs(v_prev) <= s.standstill_mps
+                if at_rest or tau >= ref.duration + s.phase_timeout_s:
+                    if not at_rest:
+                        brake()
+                    phase_end[name] = len(rec.t) - 1
+                    break
+        if status:
+            break
+    states = np.array(rec.state)
+    env = None
+    if envelope:
+        idx = thin_by_distance(states, reference.lengths)
+        env = swept_envelope(states[idx], reference.params)
+    inputs = np.array(rec.inputs).reshape(-1, 2)
+    phase_arr = np.array(rec.phase, dtype=object).astype(str)
+    metrics = compute_metrics(np.array(rec.t), states, inputs, phase_arr,
+                              np.array(rec.solve_time), np.array(rec.fallback, dtype=bool),
+                              reference, phase_end, env)
+    checks = parked_checks(states[-1], reference, metrics.min_wall_clearance_m, s)
+    parked = all(checks.values()) and "reverse" in phase_end
+    if not status:
+        if "reverse" not in phases:
+            status = "not_parked"
+            reason = f"phases {phases} driven; the reverse leg was not part of the run"
+        elif parked:
+            status, reason = "parked", "all checks passed"
+        else:
+            failed = [k for k, ok in checks.items() if not ok]
+            status, reason = "not_parked", f"failed checks: {', '.join(failed)}"
+    return TrackResult(t=np.array(rec.t), state=states, measured=np.array(rec.measured),
+                       inputs=inputs, phase=phase_arr,
+                       step_status=np.array(rec.status, dtype=object).astype(str),
+                       iterations=np.array(rec.iterations, dtype=int),
+                       solve_time_s=np.array(rec.solve_time),
+                       fallback=np.array(rec.fallback, dtype=bool), phase_end=phase_end,
+                       metrics=metrics, status=status, reason=reason, parked=parked,
+                       checks=checks, envelope=env)
+
+
+def _lined_up(x_meas: np.ndarray, reference: Reference, settings: TrackerSettings) -> bool:
+    """Straightening may end: |hitch| and the trailer's heading error both small."""
+    limit = math.radians(settings.straighten_hitch_deg)
+    heading_err = (x_meas[3] - reference.slot.heading_rad + math.pi) % (2 * math.pi) - math.pi
+    return abs(float(hitch_angle(x_meas))) <= limit and abs(heading_err) <= limit

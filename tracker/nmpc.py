@@ -1,0 +1,401 @@
+"""The NMPC: a multiple-shooting optimal control problem on the shared vehicle model.
+
+Built once per tracker (``__init__``); every control step only sets parameters (measured
+state, last speed, the reference window, the phase's weights) and bounds (the phase's speed
+direction), and warm-starts from the previous solution shifted by one step.
+
+Decision variables, stage-ordered: ``w = (x_0, u_0, x_1, u_1, ..., x_N)`` with states
+``x = (x, y, θ0, θ1, δ)`` and inputs ``u = (v, δ̇)``. The cost is a weighted sum of squared
+residuals (so a Gauss-Newton Hessian is exact up to the residuals' curvature)::
+
+    Σ_{k=1}^{N-1} |e_k|²_{Q_p} + |e_N|²_{Q_t} + Σ_{k=0}^{N-1} |u_k − u_ref,k|²_{R_p}
+        + |u_{N-1} − u_ref,N-1|²_{R_t}
+
+where ``e`` stacks the tractor rear axle's longitudinal/lateral error in the reference
+frame, its heading error, the same three for the trailer axle, the hitch error and the
+steering error, and the input residual stacks speed error, steering rate and the speed change
+per step (acceleration). Constraints, by name:
+
+* ``initial``: x_0 = measured state;
+* ``dynamics``: x_{k+1} = F(x_k, u_k) (RK4 of :mod:`vehicle.kinematics`);
+* ``hitch``: |θ0 − θ1| <= ψ_max at k = 1..N;
+* ``accel``: |v_k − v_{k−1}| <= a_max dt (v_{−1}: the speed applied last step);
+* bounds: |δ| <= δ_max, |δ̇| <= δ̇_max, v within the phase's direction and speed limit.
+
+Solvers: ``'ipopt'`` solves each step to convergence; ``'rti'`` is the real-time iteration —
+one Gauss-Newton SQP step per control step, its QP solved by qrqp or osqp, with a few
+iterations only where no warm start exists (first step, phase change).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from tracker.reference import RefWindow
+from tracker.settings import PHASES, TrackerSettings
+from vehicle.kinematics import NU, NX, step_function
+from vehicle.params import VehicleParams
+
+N_STATE_ERR = 8
+"""Residuals per stage: lon, lat, heading (tractor), lon, lat, heading (trailer), hitch, steer."""
+N_INPUT_ERR = 3
+"""Residuals per input: speed error, steering rate, acceleration."""
+
+_IPOPT_DEFAULTS: dict[str, Any] = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "calc_lam_p": False,
+    "ipopt.max_iter": 100,
+    "ipopt.tol": 1e-6,
+    "ipopt.acceptable_tol": 1e-4,
+    # Warm-started from a nearby solution: start the barrier low so IPOPT does not first
+    # push the iterate into the interior.
+    "ipopt.mu_init": 1e-3,
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-6,
+    "ipopt.warm_start_mult_bound_push": 1e-6,
+    "ipopt.bound_push": 1e-6,
+    "ipopt.linear_solver": "mumps",
+}
+_OK_IPOPT = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one control step decided and how the solve went."""
+
+    u: np.ndarray
+    """Input to apply over the next step: (v [m/s], δ̇ [rad/s])."""
+    success: bool
+    """The solver converged (IPOPT: Solve_Succeeded or Solved_To_Acceptable_Level; RTI: the
+    QP was solved)."""
+    status: str
+    """The solver's return status (or the reason the step failed)."""
+    iterations: int
+    """Solver iterations (IPOPT iterations; RTI: SQP iterations)."""
+    solve_time_s: float
+    """Wall time of the solve, parameter assembly included [s]."""
+    fallback: bool
+    """The solve failed and ``u`` comes from the previous plan, shifted."""
+    consecutive_failures: int
+    """Failed solves in a row up to and including this one."""
+    states: np.ndarray
+    """(N+1, 5) the plan's predicted states."""
+    inputs: np.ndarray
+    """(N, 2) the plan's inputs."""
+
+
+class NmpcTracker:
+    """NMPC path tracker for a tractor-semitrailer, built once.
+
+    Parameters
+    ----------
+    params
+        The controller's model of the vehicle (nominal lengths and limits).
+    settings
+        Horizon, step, solver, weights, limits.
+    """
+
+    def __init__(self, params: VehicleParams, settings: TrackerSettings | None = None) -> None:
+        self.params = params
+        self.settings = s = settings or TrackerSettings()
+        self.N = N = s.horizon
+        self.dt = dt = s.dt_s
+        self.lengths = tuple(float(v) for v in params.lengths)
+        self.max_hitch = math.radians(params.max_hitch_deg if s.max_hitch_deg is None
+                                      else s.max_hitch_deg)
+        self.accel = params.max_accel_mps2 if s.accel_mps2 is None else s.accel_mps2
+        fwd = params.forward_speed_mps if s.forward_speed_kmh is None else s.forward_speed_kmh / 3.6
+        rev = params.reverse_speed_mps if s.reverse_speed_kmh is None else s.reverse_speed_kmh / 3.6
+        self.speed_limits = {"forward": (0.0, fwd * (1 + s.speed_margin)),
+                             "straighten": (0.0, fwd * (1 + s.speed_margin)),
+                             "reverse": (-rev * (1 + s.speed_margin), 0.0)}
+        self._F = step_function(params, dt, s.rk4_substeps)
+        self._build(self._F, N)
+        self._w: np.ndarray | None = None
+        self._phase: str | None = None
+        self._failures = 0
+        self.n_solves = 0
+
+    # ------------------------------------------------------------------ building
+    def _build(self, F: ca.Function, N: int) -> None:
+        nw = NX * (N + 1) + NU * N
+        w = ca.SX.sym("w", nw)
+        self._ix = np.array([[k * (NX + NU) + i for i in range(NX)] for k in range(N + 1)])
+        self._iu = np.array([[k * (NX + NU) + NX + i for i in range(NU)] for k in range(N)])
+        X = [w[self._ix[k].tolist()] for k in range(N + 1)]
+        U = [w[self._iu[k].tolist()] for k in range(N)]
+
+        # Parameters, one flat vector; slices remembered for packing.
+        layout = [("x0", NX), ("v_prev", 1), ("tractor", 3 * (N + 1)), ("trailer", 3 * (N + 1)),
+                  ("hitch", N + 1), ("steer", N + 1), ("speed", N), ("Qp", N_STATE_ERR),
+                  ("Rp", N_INPUT_ERR), ("Qt", N_STATE_ERR), ("Rt", N_INPUT_ERR)]
+        self._pslices: dict[str, slice] = {}
+        start = 0
+        for name, size in layout:
+            self._pslices[name] = slice(start, start + size)
+            start += size
+        p = ca.SX.sym("p", start)
+
+        def par(name: str) -> ca.SX:
+            return p[self._pslices[name]]
+
+        tractor = ca.reshape(par("tractor"), 3, N + 1)
+        trailer = ca.reshape(par("trailer"), 3, N + 1)
+        hitch_ref, steer_ref, speed_ref = par("hitch"), par("steer"), par("speed")
+        # The weights enter as their square roots (packed numerically): sqrt at 0 has no
+        # derivative, and the residual form is what Gauss-Newton needs.
+        sqrt_q, sqrt_qt = par("Qp"), par("Qt")
+        sqrt_r, sqrt_rt = par("Rp"), par("Rt")
+        _, a, L1 = self.lengths
+
+        def state_err(k: int) -> ca.SX:
+            xk = X[k]
+            th0, th1 = xk[2], xk[3]
+            ax = xk[0] + a * ca.cos(th0) - L1 * ca.cos(th1)
+            ay = xk[1] + a * ca.sin(th0) - L1 * ca.sin(th1)
+            errs = []
+            for (px, py, th), ref in (((xk[0], xk[1], th0), tractor[:, k]),
+                                      ((ax, ay, th1), trailer[:, k])):
+                c, sn = ca.cos(ref[2]), ca.sin(ref[2])
+                dx, dy = px - ref[0], py - ref[1]
+                errs += [c * dx + sn * dy, -sn * dx + c * dy, th - ref[2]]
+            errs += [th0 - th1 - hitch_ref[k], xk[4] - steer_ref[k]]
+            return ca.vertcat(*errs)
+
+        def input_err(k: int) -> ca.SX:
+            v_before = par("v_prev") if k == 0 else U[k - 1][0]
+            return ca.vertcat(U[k][0] - speed_ref[k], U[k][1], (U[k][0] - v_before) / self.dt)
+
+        res = [sqrt_q * state_err(k) for k in range(1, N)]
+        res.append(sqrt_qt * state_err(N))
+        res += [sqrt_r * input_err(k) for k in range(N)]
+        res.append(sqrt_rt * input_err(N - 1))
+        r = ca.vertcat(*res)
+
+        g_groups: dict[str, list[ca.SX]] = {"initial": [X[0] - par("x0")], "dynamics": [],
+                                            "hitch": [], "accel": []}
+        for k in range(N):
+            g_groups["dynamics"].append(X[k + 1] - F(X[k], U[k]))
+            g_groups["hitch"].append(X[k + 1][2] - X[k + 1][3])
+            v_before = par("v_prev") if k == 0 else U[k - 1][0]
+            g_groups["accel"].append(U[k][0] - v_before)
+        g_parts, lbg, ubg = [], [], []
+        self.constraint_groups: dict[str, slice] = {}
+        """Rows of each named constraint group in g."""
+        row = 0
+        dv = self.accel * self.dt
+        for name, items in g_groups.items():
+            expr = ca.vertcat(*items)
+            n = expr.shape[0]
+            self.constraint_groups[name] = slice(row, row + n)
+            row += n
+            g_parts.append(expr)
+            bound = {"initial": 0.0, "dynamics": 0.0, "hitch": self.max_hitch, "accel": dv}[name]
+            lbg.append(np.full(n, -bound))
+            ubg.append(np.full(n, bound))
+        g = ca.vertcat(*g_parts)
+        self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
+
+        lbx, ubx = np.full(nw, -np.inf), np.full(nw, np.inf)
+        dmax, rate = self.params.max_steer_rad, self.params.max_steer_rate_radps
+        lbx[self._ix[1:, 4]], ubx[self._ix[1:, 4]] = -dmax, dmax
+        lbx[self._iu[:, 1]], ubx[self._iu[:, 1]] = -rate, rate
+        self._lbx, self._ubx = lbx, ubx
+        self._nw, self._np = nw, start
+        self._cost = ca.Function("cost", [w, p], [ca.sumsqr(r)])
+        self._g_fun = ca.Function("g", [w, p], [g])
+
+        opts = dict(self.settings.solver_options)
+        if self.settings.solver == "ipopt":
+            merged = dict(_IPOPT_DEFAULTS)
+            for key, value in opts.items():
+                # Plain IPOPT option names are accepted and prefixed.
+                known = key.startswith("ipopt.") or key in ("print_time", "expand",
+                                                            "record_time", "calc_lam_p")
+                merged[key if known else f"ipopt.{key}"] = value
+            self._solver = ca.nlpsol("nmpc", "ipopt", {"x": w, "p": p, "f": ca.sumsqr(r), "g": g},
+                                     merged)
+        else:
+            J = ca.jacobian(r, w)
+            H = ca.mtimes(J.T, J) + 1e-8 * ca.SX.eye(nw)  # Gauss-Newton, regularised
+            grad = ca.mtimes(J.T, r)
+            A = ca.jacobian(g, w)
+            self._qp_data = ca.Function("qp_data", [w, p], [H, grad, A, g])
+            qp_opts = self._qp_options(opts)
+            self._qp = ca.conic("rti_qp", self.settings.qp_solver,
+                                {"h": H.sparsity(), "a": A.sparsity()}, qp_opts)
+
+    def _qp_options(self, user: dict[str, Any]) -> dict[str, Any]:
+        name = self.settings.qp_solver
+        base: dict[str, Any]
+        if name == "qrqp":
+            base = {"print_iter": False, "print_header": False, "print_info": False,
+                    "error_on_fail": False}
+        else:
+            base = {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7,
+                             "max_iter": 10000, "polish": True},
+                    "warm_start_primal": True, "error_on_fail": False}
+        base.update(user)
+        return base
+
+    # ------------------------------------------------------------------ stepping
+    def reset(self) -> None:
+        """Forget the warm start and the failure count."""
+        self._w, self._phase, self._failures = None, None, 0
+
+    @property
+    def consecutive_failures(self) -> int:
+        """Failed solves in a row so far."""
+        return self._failures
+
+    def _pack(self, x0: np.ndarray, v_prev: float, ref: RefWindow, phase: str) -> np.ndarray:
+        s = self.settings
+        weights = s.weights.for_phase(phase)
+        p = np.zeros(self._np)
+        tractor, trailer = ref.tractor.copy(), ref.trailer.copy()
+        # Unwrap the reference headings onto the measured ones (errors are plain differences).
+        tractor[:, 2] += 2 * math.pi * np.round((x0[2] - tractor[0, 2]) / (2 * math.pi))
+        trailer[:, 2] += 2 * math.pi * np.round((x0[3] - trailer[0, 2]) / (2 * math.pi))
+        values = {"x0": x0, "v_prev": [v_prev], "tractor": tractor.reshape(-1),
+                  "trailer": trailer.reshape(-1), "hitch": ref.hitch, "steer": ref.steer,
+                  "speed": ref.speed, "Qp": np.sqrt(weights.Q_p.as_tuple()),
+                  "Rp": np.sqrt(weights.R_p.as_tuple()), "Qt": np.sqrt(weights.Q_t.as_tuple()),
+                  "Rt": np.sqrt(weights.R_t.as_tuple())}
+        for name, value in values.items():
+            p[self._pslices[name]] = np.asarray(value, dtype=float).reshape(-1)
+        return p
+
+    def _bounds(self, phase: str) -> tuple[np.ndarray, np.ndarray]:
+        lbx, ubx = self._lbx.copy(), self._ubx.copy()
+        lo, hi = self.speed_limits[phase]
+        lbx[self._iu[:, 0]], ubx[self._iu[:, 0]] = lo, hi
+        return lbx, ubx
+
+    def _initial_guess(self, x0: np.ndarray, ref: RefWindow) -> np.ndarray:
+        """Roll the model forward at the reference speeds, wheels held."""
+        F = self._F
+        w = np.zeros(self._nw)
+        xk = x0.copy()
+        for k in range(self.N):
+            uk = np.array([ref.speed[k], 0.0])
+            w[self._ix[k]], w[self._iu[k]] = xk, uk
+            xk = np.asarray(F(xk, uk)).reshape(-1)
+        w[self._ix[self.N]] = xk
+        return w
+
+    def _shifted(self, w: np.ndarray, steps: int = 1) -> np.ndarray:
+        """The plan moved ``steps`` steps ahead, its tail extended by holding the last input."""
+        X = w[self._ix].copy()
+        U = w[self._iu].copy()
+        F = self._F
+        for _ in range(steps):
+            x_last = np.asarray(F(X[-1], U[-1])).reshape(-1)
+            X = np.vstack([X[1:], x_last])
+            U = np.vstack([U[1:], U[-1:]])
+        out = np.empty(self._nw)
+        out[self._ix], out[self._iu] = X, U
+        return out
+
+    def step(self, x_meas: Any, ref: RefWindow, phase: str, v_prev: float) -> StepResult:
+        """One control step.
+
+        Parameters
+        ----------
+        x_meas
+            The measured state (5,).
+        ref
+            The reference over the horizon (``horizon + 1`` stages).
+        phase
+            'forward', 'straighten' or 'reverse' (weights and speed direction).
+        v_prev
+            The speed applied over the previous step (for the acceleration bound).
+
+        Returns
+        -------
+        StepResult
+            The input to apply; on a failed solve, the previous plan's next input (fallback).
+        """
+        if phase not in PHASES:
+            raise ValueError(f"phase must be one of {', '.join(map(repr, PHASES))}; got {phase!r}")
+        if ref.speed.shape[0] != self.N:
+            raise ValueError(f"reference window has {ref.speed.shape[0]} steps, the NMPC "
+                             f"horizon is {self.N}")
+        x0 = np.asarray(x_meas, dtype=float).reshape(-1).copy()
+        dmax = self.params.max_steer_rad
+        x0[4] = min(max(x0[4], -dmax), dmax)  # a noisy steering reading beyond the stop
+        p = self._pack(x0, v_prev, ref, phase)
+        lbx, ubx = self._bounds(phase)
+        cold = self._w is None or phase != self._phase
+        guess = self._initial_guess(x0, ref) if cold else self._shifted(self._w)  # type: ignore[arg-type]
+        guess[self._ix[0]] = x0
+        # Keep the guess inside the bounds (the phase's speed sign may have changed).
+        guess = np.clip(guess, lbx, ubx)
+        t0 = time.perf_counter()
+        try:
+            w, success, status, iters = self._solve(guess, p, lbx, ubx, cold)
+        except Exception as exc:  # a solver crash is a failed step, never a crashed loop
+            w, success, status, iters = guess, False, f"exception: {exc}", 0
+        elapsed = time.perf_counter() - t0
+        self.n_solves += 1
+        if success and np.all(np.isfinite(w)):
+            self._failures = 0
+            self._w, self._phase = w, phase
+            u = w[self._iu[0]].copy()
+            fallback = False
+        else:
+            success = False
+            self._failures += 1
+            # Apply the previous plan, shifted by one more step per failure in a row; keep it
+            # as the warm start. Without a plan (first step) hold still.
+            if self._w is not None and phase == self._phase:
+                self._w = self._shifted(self._w)
+                w = self._w
+                u = w[self._iu[0]].copy()
+            else:
+                w = guess
+                u = np.zeros(NU)
+            fallback = True
+        return StepResult(u=u, success=success, status=status, iterations=iters,
+                          solve_time_s=elapsed, fallback=fallback,
+                          consecutive_failures=self._failures,
+                          states=w[self._ix].copy(), inputs=w[self._iu].copy())
+
+    def _solve(self, guess: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+               cold: bool) -> tuple[np.ndarray, bool, str, int]:
+        if self.settings.solver == "ipopt":
+            sol = self._solver(x0=guess, p=p, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
+            stats = self._solver.stats()
+            status = str(stats.get("return_status", "unknown"))
+            iters = int(stats.get("iter_count", 0))
+            return np.asarray(sol["x"]).reshape(-1), status in _OK_IPOPT, status, iters
+        return self._rti(guess, p, lbx, ubx, self.settings.rti_warmup_iterations if cold else 1)
+
+    def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+             iterations: int) -> tuple[np.ndarray, bool, str, int]:
+        status = "not run"
+        for it in range(1, iterations + 1):
+            H, grad, A, g = self._qp_data(w, p)
+            g = np.asarray(g).reshape(-1)
+            sol = self._qp(h=H, g=grad, a=A, lba=self._lbg - g, uba=self._ubg - g,
+                           lbx=lbx - w, ubx=ubx - w)
+            stats = self._qp.stats()
+            status = str(stats.get("return_status", "unknown"))
+            if not stats.get("success", False):
+                return w, False, status, it
+            dw = np.asarray(sol["x"]).reshape(-1)
+            w = w + dw
+            if np.max(np.abs(dw)) < 1e-6:
+                return w, True, status, it
+        return w, True, status, iterations
+
+    def cost(self, w: np.ndarray, p: np.ndarray) -> float:
+        """The NMPC objective at ``w`` (diagnostics)."""
+        return float(self._cost(w, p))

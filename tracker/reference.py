@@ -1,0 +1,422 @@
+"""The reference the NMPC tracks: a sampled path and the slot, turned into three phases.
+
+1. **forward**: the tractor rear axle drives along the planned path at the forward speed;
+2. **straighten**: it drives on along the slot's centre line until the trailer has lined up
+   (|hitch| and trailer heading error small) or a set distance has passed, then stops;
+3. **reverse**: the trailer axle backs along the slot's centre line until the trailer's rear
+   edge is at the stop position.
+
+Each phase is time-indexed by a speed profile of constant-acceleration pieces (at most the
+acceleration limit, at rest at both ends), so the truck stops between phases. The straighten
+and reverse phases start from wherever the truck actually is, so they are built at run time
+(:meth:`Reference.phase`) from the measured state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tracker.settings import PHASES, TrackerSettings
+from vehicle.geometry import slot_walls
+from vehicle.kinematics import trailer_axle
+from vehicle.params import VehicleParams
+
+_FINE_DS_M = 0.05
+
+
+def _as_1d(name: str, value: Any) -> np.ndarray:
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"SampledPath.{name} must be finite")
+    return arr
+
+
+@dataclass(frozen=True)
+class SampledPath:
+    """A path sampled by arc length: what the planner hands over (no planner types needed).
+
+    Headings are in radians, curvature in 1/m (positive: turning left).
+    """
+
+    s: np.ndarray
+    """Arc length, strictly increasing, starting anywhere [m]."""
+    x: np.ndarray
+    """x of the tractor rear axle [m]."""
+    y: np.ndarray
+    """y of the tractor rear axle [m]."""
+    heading: np.ndarray
+    """Tangent direction [rad] (unwrapped or not; it is unwrapped here)."""
+    curvature: np.ndarray
+    """Signed curvature [1/m]."""
+
+    def __post_init__(self) -> None:
+        arrays = {n: _as_1d(n, getattr(self, n)) for n in ("s", "x", "y", "heading", "curvature")}
+        n = arrays["s"].size
+        if n < 2:
+            raise ValueError("SampledPath needs at least 2 samples")
+        for name, arr in arrays.items():
+            if arr.size != n:
+                raise ValueError(f"SampledPath.{name} has {arr.size} samples, s has {n}")
+        if np.any(np.diff(arrays["s"]) <= 0):
+            raise ValueError("SampledPath.s must be strictly increasing")
+        arrays["heading"] = np.unwrap(arrays["heading"])
+        for name, arr in arrays.items():
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def length(self) -> float:
+        """Arc length from the first to the last sample [m]."""
+        return float(self.s[-1] - self.s[0])
+
+    def densified(self, ds: float = _FINE_DS_M) -> SampledPath:
+        """Resampled at spacing <= ``ds`` by cubic Hermite interpolation of position with the
+        sampled headings as tangents (exact to O(h⁴) between samples, not a polyline)."""
+        s0 = self.s
+        seg = np.diff(s0)
+        per = np.maximum(1, np.ceil(seg / ds).astype(int))
+        parts = [s0[i] + seg[i] * np.arange(per[i]) / per[i] for i in range(seg.size)]
+        s = np.concatenate([*parts, s0[-1:]])
+        idx = np.clip(np.searchsorted(s0, s, side="right") - 1, 0, seg.size - 1)
+        h = seg[idx]
+        t = (s - s0[idx]) / h
+        h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
+        h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
+        d00, d10 = 6 * t**2 - 6 * t, 3 * t**2 - 4 * t + 1
+        d01, d11 = -6 * t**2 + 6 * t, 3 * t**2 - 2 * t
+        out = {}
+        for name, tang in (("x", np.cos(self.heading)), ("y", np.sin(self.heading))):
+            p = getattr(self, name)
+            out[name] = (h00 * p[idx] + h10 * h * tang[idx] + h01 * p[idx + 1]
+                         + h11 * h * tang[idx + 1])
+            out["d" + name] = (d00 * p[idx] + d10 * h * tang[idx] + d01 * p[idx + 1]
+                               + d11 * h * tang[idx + 1]) / h
+        lin_heading = np.interp(s, s0, self.heading)
+        heading = np.arctan2(out["dy"], out["dx"])
+        heading = lin_heading + np.angle(np.exp(1j * (heading - lin_heading)))
+        return SampledPath(s=s, x=out["x"], y=out["y"], heading=heading,
+                           curvature=np.interp(s, s0, self.curvature))
+
+    def at(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(x, y, heading, curvature) at arc lengths ``s`` (clamped to the ends), linear."""
+        q = np.clip(np.asarray(s, dtype=float), self.s[0], self.s[-1])
+        return (np.interp(q, self.s, self.x), np.interp(q, self.s, self.y),
+                np.interp(q, self.s, self.heading), np.interp(q, self.s, self.curvature))
+
+
+@dataclass(frozen=True)
+class Slot:
+    """A perpendicular parking slot.
+
+    The entrance centre is (x_m, y_m); ``heading_deg`` points *out* of the slot, the way a
+    truck parked in it faces. The slot runs ``depth_m`` back from the entrance.
+    """
+
+    x_m: float = 0.0
+    """x of the entrance centre [m]."""
+    y_m: float = 0.0
+    """y of the entrance centre [m]."""
+    heading_deg: float = 90.0
+    """Direction out of the slot [deg]."""
+    width_m: float = 3.6
+    """Width between the side walls [m]."""
+    depth_m: float = 16.0
+    """Entrance to back wall [m]."""
+
+    def __post_init__(self) -> None:
+        for name in ("x_m", "y_m", "heading_deg", "width_m", "depth_m"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not math.isfinite(value):
+                raise ValueError(f"Slot.{name} must be a finite number, got {value!r}")
+        for name in ("width_m", "depth_m"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"Slot.{name} must be > 0, got {getattr(self, name)!r}")
+
+    @property
+    def heading_rad(self) -> float:
+        """Direction out of the slot [rad]."""
+        return math.radians(self.heading_deg)
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector out of the slot along its centre line."""
+        return np.array([math.cos(self.heading_rad), math.sin(self.heading_rad)])
+
+    def station(self, points: Any) -> np.ndarray:
+        """Signed distance along the centre line from the entrance (positive: outside)."""
+        p = np.asarray(points, dtype=float)
+        d = self.direction
+        return (p[..., 0] - self.x_m) * d[0] + (p[..., 1] - self.y_m) * d[1]
+
+    def lateral(self, points: Any) -> np.ndarray:
+        """Signed offset from the centre line (positive: left of the outward direction)."""
+        p = np.asarray(points, dtype=float)
+        return (-(p[..., 0] - self.x_m) * self.direction[1]
+                + (p[..., 1] - self.y_m) * self.direction[0])
+
+    def point(self, station: Any) -> np.ndarray:
+        """Points on the centre line at ``station`` (..., 2)."""
+        st = np.asarray(station, dtype=float)[..., None]
+        return np.array([self.x_m, self.y_m]) + st * self.direction
+
+    def walls(self) -> tuple[Any, Any]:
+        """The two side walls as shapely LineStrings (vehicle.geometry.slot_walls)."""
+        return slot_walls(self.x_m, self.y_m, self.heading_deg, self.width_m, self.depth_m)
+
+
+@dataclass(frozen=True)
+class SpeedProfile:
+    """Distance travelled s(t) >= 0 with piecewise-constant acceleration, at rest at t = 0.
+
+    Knot ``i`` is (t_i, s_i, v_i); between knots i and i+1 the acceleration is ``accel[i]``.
+    After the last knot the profile holds (s constant, v = 0 if it ended at rest).
+    """
+
+    t: np.ndarray
+    """Knot times [s] (t[0] = 0)."""
+    s: np.ndarray
+    """Distance at the knots [m]."""
+    v: np.ndarray
+    """Speed (>= 0) at the knots [m/s]."""
+    accel: np.ndarray
+    """Acceleration on each piece [m/s²] (one fewer than knots)."""
+
+    @staticmethod
+    def trapezoid(distance: float, speed: float, accel: float, dwell: float = 0.0) -> SpeedProfile:
+        """Rest for ``dwell`` s, accelerate, cruise at ``speed``, brake to rest at ``distance``.
+
+        A short distance gives a triangular profile that never reaches ``speed``.
+        """
+        if distance < 0 or speed <= 0 or accel <= 0 or dwell < 0:
+            raise ValueError("trapezoid needs distance >= 0, speed > 0, accel > 0, dwell >= 0")
+        t, s, v, a = [0.0], [0.0], [0.0], []
+
+        def piece(duration: float, acc: float) -> None:
+            if duration <= 0:
+                return
+            t.append(t[-1] + duration)
+            s.append(s[-1] + v[-1] * duration + 0.5 * acc * duration**2)
+            v.append(max(0.0, v[-1] + acc * duration))
+            a.append(acc)
+
+        piece(dwell, 0.0)
+        if distance > 0:
+            peak = min(speed, math.sqrt(distance * accel))
+            ramp = peak / accel
+            piece(ramp, accel)
+            piece((distance - peak * ramp) / peak, 0.0)
+            piece(ramp, -accel)
+            s[-1], v[-1] = distance, 0.0  # remove round-off
+        return SpeedProfile(np.array(t), np.array(s), np.array(v), np.array(a))
+
+    @property
+    def duration(self) -> float:
+        """Time at which the profile comes to rest for good [s]."""
+        return float(self.t[-1])
+
+    @property
+    def distance(self) -> float:
+        """Total distance [m]."""
+        return float(self.s[-1])
+
+    def at(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(s, v) at times ``t`` (clamped to [0, duration])."""
+        tq = np.clip(np.asarray(t, dtype=float), 0.0, self.t[-1])
+        if self.accel.size == 0:
+            return np.zeros_like(tq), np.zeros_like(tq)
+        i = np.clip(np.searchsorted(self.t, tq, side="right") - 1, 0, self.accel.size - 1)
+        dt = tq - self.t[i]
+        a = self.accel[i]
+        return self.s[i] + self.v[i] * dt + 0.5 * a * dt**2, np.maximum(0.0, self.v[i] + a * dt)
+
+    def braked_at(self, t: float, accel: float) -> SpeedProfile:
+        """The same profile up to ``t``, then braking at ``accel`` to rest."""
+        s_t, v_t = (float(q) for q in self.at(t))
+        m = int(np.searchsorted(self.t, t, side="left"))  # knots strictly before t
+        if m == 0:
+            tk, sk, vk, ak = [0.0], [0.0], [0.0], []
+        else:
+            tk, sk, vk = list(self.t[:m]), list(self.s[:m]), list(self.v[:m])
+            ak = list(self.accel[: m - 1])
+            ak.append(float(self.accel[m - 1]) if m - 1 < self.accel.size else 0.0)
+            tk.append(t)
+            sk.append(s_t)
+            vk.append(v_t)
+        if v_t > 0:
+            stop = v_t / accel
+            tk.append(t + stop)
+            sk.append(s_t + 0.5 * v_t * stop)
+            vk.append(0.0)
+            ak.append(-accel)
+        return SpeedProfile(np.array(tk), np.array(sk), np.array(vk), np.array(ak))
+
+
+@dataclass(frozen=True)
+class RefWindow:
+    """The reference over one NMPC horizon: n + 1 stages (poses) and n steps (speeds)."""
+
+    tractor: np.ndarray
+    """(n+1, 3): x, y, θ0 of the tractor rear axle."""
+    trailer: np.ndarray
+    """(n+1, 3): x, y, θ1 of the trailer axle."""
+    hitch: np.ndarray
+    """(n+1,): reference hitch angle ψ [rad]."""
+    steer: np.ndarray
+    """(n+1,): reference steering angle δ [rad]."""
+    speed: np.ndarray
+    """(n,): reference (signed) speed of each step [m/s]."""
+
+
+@dataclass(frozen=True)
+class PhaseReference:
+    """One phase: a time-indexed reference along a path or along the slot line.
+
+    ``kind`` 'path': the tractor rear axle at distance s along ``path``.
+    ``kind`` 'line': a point on the slot line at station ``station0 + direction * s``; the
+    tractor rear axle for forward motion, the trailer axle for reverse.
+    """
+
+    phase: str
+    """'forward', 'straighten' or 'reverse'."""
+    profile: SpeedProfile
+    """Distance over phase time."""
+    direction: int
+    """+1 forward, −1 reverse."""
+    kind: str
+    """'path' or 'line'."""
+    lengths: tuple[float, float, float]
+    """(L0, a, L1) of the controller's model (to place the second body on the reference)."""
+    path: SampledPath | None = None
+    """The path of kind 'path'."""
+    slot: Slot | None = None
+    """The slot of kind 'line'."""
+    station0: float = 0.0
+    """Kind 'line': start station of the tracked point [m]."""
+    end: dict[str, float] = field(default_factory=dict)
+    """Where the phase's tracked point ends: {'x', 'y', 'heading'} (and 'station')."""
+
+    @property
+    def duration(self) -> float:
+        """Phase time at which the reference comes to rest [s]."""
+        return self.profile.duration
+
+    def braked_at(self, tau: float, accel: float) -> PhaseReference:
+        """The phase ending early: brake to rest from phase time ``tau``."""
+        profile = self.profile.braked_at(tau, accel)
+        end = dict(self.end)
+        if self.kind == "line" and self.slot is not None:
+            end["station"] = self.station0 + self.direction * profile.distance
+            end["x"], end["y"] = (float(c) for c in self.slot.point(end["station"]))
+        return PhaseReference(self.phase, profile, self.direction, self.kind, self.lengths,
+                              self.path, self.slot, self.station0, end)
+
+    def window(self, tau: float, n: int, dt: float) -> RefWindow:
+        """The reference at phase times tau + k dt, k = 0..n."""
+        times = tau + dt * np.arange(n + 1)
+        dist, _ = self.profile.at(times)
+        speed = self.direction * np.diff(dist) / dt  # mean speed over each held step
+        L0, a, L1 = self.lengths
+        if self.kind == "path":
+            assert self.path is not None
+            x, y, th, kappa = self.path.at(self.path.s[0] + dist)
+            tractor = np.stack([x, y, th], axis=1)
+            steer = np.arctan(L0 * kappa)
+            # The trailer is not tracked on the path (weights 0); a straight hitch is a
+            # harmless placeholder.
+            back = L1 - a
+            trailer = np.stack([x - back * np.cos(th), y - back * np.sin(th), th], axis=1)
+        else:
+            assert self.slot is not None
+            st = self.station0 + self.direction * dist
+            h = np.full(n + 1, self.slot.heading_rad)
+            offset = L1 - a  # tractor rear axle ahead of the trailer axle, straight
+            if self.direction > 0:
+                tractor_pts, trailer_pts = self.slot.point(st), self.slot.point(st - offset)
+            else:
+                tractor_pts, trailer_pts = self.slot.point(st + offset), self.slot.point(st)
+            tractor = np.column_stack([tractor_pts, h])
+            trailer = np.column_stack([trailer_pts, h])
+            steer = np.zeros(n + 1)
+        return RefWindow(tractor=tractor, trailer=trailer, hitch=np.zeros(n + 1), steer=steer,
+                         speed=speed)
+
+
+class Reference:
+    """The manoeuvre's reference: the planned forward path, then the slot line both ways.
+
+    Parameters
+    ----------
+    path
+        The forward path of the tractor rear axle, ending in front of the slot on its line.
+    slot
+        The slot to reverse into.
+    params
+        The controller's (nominal) vehicle.
+    settings
+        Speeds, acceleration, straightening and stop settings.
+    """
+
+    def __init__(self, path: SampledPath, slot: Slot, params: VehicleParams,
+                 settings: TrackerSettings | None = None) -> None:
+        self.settings = settings or TrackerSettings()
+        self.params = params
+        self.slot = slot
+        self.path = path.densified()
+        s = self.settings
+        self.forward_speed = (params.forward_speed_mps if s.forward_speed_kmh is None
+                              else s.forward_speed_kmh / 3.6)
+        self.reverse_speed = (params.reverse_speed_mps if s.reverse_speed_kmh is None
+                              else s.reverse_speed_kmh / 3.6)
+        accel_limit = params.max_accel_mps2 if s.accel_mps2 is None else s.accel_mps2
+        self.accel_limit = float(accel_limit)
+        self.accel = self.accel_limit * s.reference_accel_fraction
+        L0, a, L1 = (float(v) for v in params.lengths)
+        self.lengths = (L0, a, L1)
+        # Stop: the trailer's rear edge at depth - margin inside the slot.
+        rear = params.trailer.rear_overhang_m
+        self.stop_station = -(slot.depth_m - s.stop_margin_m) + rear
+        """Station of the trailer axle at the stop position [m]."""
+
+    @property
+    def goal(self) -> dict[str, float]:
+        """End pose of the forward path: x, y, heading [rad]."""
+        p = self.path
+        return {"x": float(p.x[-1]), "y": float(p.y[-1]), "heading": float(p.heading[-1])}
+
+    def phase(self, name: str, state: Any) -> PhaseReference:
+        """The reference of phase ``name`` starting from the (measured) ``state``."""
+        if name not in PHASES:
+            raise ValueError(f"phase must be one of {', '.join(map(repr, PHASES))}; got {name!r}")
+        st = np.asarray(state, dtype=float).reshape(-1)
+        rate = self.params.max_steer_rate_radps
+        if name == "forward":
+            kappa0 = float(self.path.curvature[0])
+            # Steer onto the path's initial curvature at rest before moving off.
+            dwell = abs(math.atan(self.lengths[0] * kappa0) - st[4]) / (0.5 * rate)
+            profile = SpeedProfile.trapezoid(self.path.length, self.forward_speed, self.accel,
+                                             dwell)
+            return PhaseReference("forward", profile, +1, "path", self.lengths, path=self.path,
+                                  end=self.goal)
+        dwell = abs(st[4]) / (0.5 * rate)  # straighten the wheels at rest first
+        if name == "straighten":
+            start = float(self.slot.station(st[:2]))
+            dist = self.settings.straighten_max_distance_m
+            profile = SpeedProfile.trapezoid(dist, self.forward_speed, self.accel, dwell)
+            end_st = start + dist
+            ex, ey = (float(c) for c in self.slot.point(end_st))
+            return PhaseReference("straighten", profile, +1, "line", self.lengths,
+                                  slot=self.slot, station0=start,
+                                  end={"x": ex, "y": ey, "heading": self.slot.heading_rad,
+                                       "station": end_st})
+        start = float(self.slot.station(trailer_axle(st, self.lengths)))
+        dist = max(0.0, start - self.stop_station)
+        profile = SpeedProfile.trapezoid(dist, self.reverse_speed, self.accel, dwell)
+        ex, ey = (float(c) for c in self.slot.point(self.stop_station))
+        return PhaseReference("reverse", profile, -1, "line", self.lengths, slot=self.slot,
+                              station0=start,
+                              end={"x": ex, "y": ey, "heading": self.slot.heading_rad,
+                                   "station": self.stop_station})
