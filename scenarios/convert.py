@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 
-from planner.settings import PlanSettings, PlanTask, Weights
+from planner.settings import PlanSettings, PlanTask
 from scenarios.schema import Scenario
+from tracker.settings import TrackerSettings
 from vehicle.simulate import Mismatch, Noise
 
 
@@ -22,15 +23,17 @@ def plan_task(scenario: Scenario) -> PlanTask:
 
 
 def plan_settings(scenario: Scenario) -> PlanSettings:
-    """Planner settings; the sharpness bound comes from this scenario's own vehicle."""
-    p = scenario.planner
-    sharpness = p.max_sharpness_per_m2
+    """Planner settings; the sharpness bound defaults to this scenario's own vehicle."""
+    sharpness = scenario.planner.max_sharpness_per_m2
     if sharpness is None:
         sharpness = scenario.vehicle_params().max_sharpness_per_m2
-    return PlanSettings(model=p.model, continuity=p.continuity, max_sharpness_per_m2=sharpness,
-                        weights=Weights(**p.weights.model_dump()), starts=p.starts,
-                        grid_per_segment=p.grid_per_segment, max_iter=p.max_iter,
-                        solver_options=dict(p.solver_options))
+    settings: PlanSettings = scenario.planner.to_settings(max_sharpness_per_m2=sharpness)
+    return settings
+
+
+def tracker_settings(scenario: Scenario) -> TrackerSettings:
+    settings: TrackerSettings = scenario.tracker.to_settings()
+    return settings
 
 
 def plant_mismatch(scenario: Scenario) -> Mismatch:

@@ -107,7 +107,7 @@ def _allowed_keys(path: Sequence[str]) -> list[str]:
 def _unknown_key_message(path: Sequence[str]) -> str:
     allowed = _allowed_keys(path[:-1])
     close = difflib.get_close_matches(str(path[-1]), allowed, n=1, cutoff=0.5)
-    hint = f"; did you mean {'.'.join([*path[:-1], close[0]])!r}?" if close else ""
+    hint = f" (did you mean {'.'.join([*path[:-1], close[0]])!r}?)" if close else ""
     return f"unknown key{hint}; allowed here: {', '.join(allowed)}"
 
 
@@ -121,6 +121,11 @@ def _format_validation(label: str, error: ValidationError) -> str:
             text = _unknown_key_message(path)
         elif kind == "missing":
             text = "required key is missing"
+        elif kind == "settings_check":  # a dataclass's own range check
+            ctx = item.get("ctx", {})
+            if ctx.get("field"):
+                key = ".".join([*path, ctx["field"]])
+            text = ctx.get("text", item["msg"])
         elif kind == "finite_number":
             text = f"must be a finite number, got {item.get('input')!r}"
         else:

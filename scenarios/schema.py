@@ -8,10 +8,13 @@ on top of the start) are checked in :func:`check_consistency` after the fields t
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from planner.settings import PlanSettings
+from scenarios.sections import section_model
+from tracker.settings import TrackerSettings
 from vehicle.params import BodyOutline, VehicleParams
 
 
@@ -99,45 +102,20 @@ class SlotSpec(_Section):
     """Entrance to back wall."""
 
 
-class PlannerWeights(_Section):
-    length: float = Field(1.0, ge=0)
-    """Weight of the path length."""
-    heading: float = Field(10.0, ge=0)
-    """Weight of the squared end-heading error (rad²)."""
-    smoothness: float = Field(1.0, ge=0)
-    """Weight of the curvature-smoothness term ∫κ'² ds."""
+# The planner's and tracker's sections mirror their settings dataclasses (one source of truth
+# for names, types and defaults); R_min belongs to the task, so the planner section adds it.
+_PlannerSection: Any = section_model(
+    PlanSettings, extra_fields={"min_radius_m": (Annotated[float, Field(gt=0)], 15.0)},
+    name="PlannerSection")
+_TrackerSection: Any = section_model(TrackerSettings, name="TrackerSection")
 
 
-class PlannerSpec(_Section):
-    model: Literal["quadratic", "cubic", "bspline", "hybrid"] = "hybrid"
-    """Curve family."""
-    continuity: Literal["g1", "g2"] = "g2"
-    """g1: tangent-continuous joints (the paper); g2: curvature-continuous, drivable."""
-    min_radius_m: float = Field(15.0, gt=0)
-    """Smallest turning radius allowed anywhere on the path."""
-    max_sharpness_per_m2: float | None = Field(None, gt=0)
-    """Bound on |dκ/ds| for g2; null takes it from the steering-rate limit and forward speed."""
-    weights: PlannerWeights = PlannerWeights()
-    """Objective weights."""
-    starts: int = Field(4, ge=1, le=64)
-    """Number of multi-start initial guesses (one is the Dubins path)."""
-    grid_per_segment: int = Field(24, ge=4, le=400)
-    """Constraint grid points on each polynomial piece inside the NLP."""
-    max_iter: int = Field(3000, ge=1)
-    """IPOPT iteration limit."""
-    solver_options: dict[str, Any] = {}
-    """Passed to IPOPT as they are (e.g. {"ipopt.tol": 1e-9})."""
+class PlannerSpec(_PlannerSection):
+    """Planner settings: :class:`planner.settings.PlanSettings`'s fields and ``min_radius_m``."""
 
 
-class TrackerSpec(_Section):
-    dt_s: float = Field(0.1, gt=0)
-    """NMPC control step."""
-    horizon: int = Field(30, ge=2, le=400)
-    """NMPC prediction horizon, in steps."""
-    solver: Literal["ipopt", "rti"] = "ipopt"
-    """ipopt: solve each step to convergence; rti: one SQP iteration per step (real time)."""
-    solver_options: dict[str, Any] = {}
-    """Passed to the NMPC's solver as they are."""
+class TrackerSpec(_TrackerSection):
+    """Tracker settings: the fields of :class:`tracker.settings.TrackerSettings`."""
 
 
 class MismatchSpec(_Section):

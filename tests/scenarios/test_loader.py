@@ -95,13 +95,13 @@ def test_duplicate_nested_key_is_rejected(tmp_path):
 
 def test_unknown_key_names_the_nearest_valid_one(tmp_path):
     msg = _error(_write(tmp_path, GOOD.replace("heading_deg: 0}", "headng_deg: 0}")))
-    assert "start.headng_deg: unknown key; did you mean 'start.heading_deg'?" in msg
+    assert "start.headng_deg: unknown key (did you mean 'start.heading_deg'?)" in msg
     assert "allowed here: x_m, y_m, heading_deg, hitch_deg, steer_deg" in msg
 
 
 def test_unknown_top_level_key(tmp_path):
     msg = _error(_write(tmp_path, GOOD + "planer: {model: cubic}\n"))
-    assert "planer: unknown key; did you mean 'planner'?" in msg
+    assert "planer: unknown key (did you mean 'planner'?)" in msg
 
 
 def test_wrong_type_is_not_coerced(tmp_path):
@@ -130,7 +130,11 @@ def test_nan_inside_free_form_solver_options():
     ("planner.min_radius_m=4", "planner.min_radius_m", "allowed: >= 5.427 m"),
     ("planner.model=quintic", "planner.model", "'quadratic', 'cubic', 'bspline' or 'hybrid'"),
     ("planner.continuity=c3", "planner.continuity", "'g1' or 'g2'"),
-    ("tracker.solver=acados", "tracker.solver", "'ipopt' or 'rti'"),
+    ("tracker.solver=acados", "tracker.solver", "one of 'ipopt', 'rti'"),
+    ("tracker.tolerances.lateral_m=0", "tracker.tolerances.lateral_m", "must be > 0"),
+    ("tracker.weights.reverse.Q_p.trailer_lateral=-1",
+     "tracker.weights.reverse.Q_p.trailer_lateral", "must be >= 0"),
+    ("planner.weights.length=0", "planner.weights.length", "must be > 0"),
     ("slot.width_m=2.0", "slot.width_m", "allowed: > 2.55 m"),
     ("start.steer_deg=40", "start.steer_deg", "allowed: |value| <= vehicle.max_steer_deg"),
     ("goal.heading_tolerance_deg=-1", "goal.heading_tolerance_deg", "greater than or equal"),
@@ -148,7 +152,7 @@ def test_goal_equal_to_start():
 
 def test_set_key_that_does_not_exist():
     msg = _error(DEFAULT_SCENARIO, ["start.headng_deg=17"])
-    assert "--set start.headng_deg: unknown key; did you mean 'start.heading_deg'?" in msg
+    assert "--set start.headng_deg: unknown key (did you mean 'start.heading_deg'?)" in msg
 
 
 def test_set_without_equals_sign():
@@ -165,3 +169,26 @@ def test_radius_limit_follows_the_vehicle():
     msg = _error(DEFAULT_SCENARIO, ["vehicle.tractor_wheelbase_m=12"])
     r = 12 / math.tan(math.radians(35))
     assert f"allowed: >= {r:.3f} m" in msg
+
+
+def test_partial_weight_section_keeps_the_other_defaults():
+    from scenarios.convert import tracker_settings
+    from tracker.settings import TrackerSettings
+
+    s = load(DEFAULT_SCENARIO, ["tracker.weights.forward.Q_p.lateral=300"])
+    weights = tracker_settings(s).weights.forward.Q_p
+    default = TrackerSettings().weights.forward.Q_p
+    assert weights.lateral == 300.0
+    assert weights.heading == default.heading > 0
+
+
+def test_planner_section_maps_to_plan_settings_with_vehicle_sharpness():
+    from scenarios.convert import plan_settings, plan_task
+
+    s = load(DEFAULT_SCENARIO, ["vehicle.max_steer_rate_deg_s=10", "start.steer_deg=5"])
+    settings = plan_settings(s)
+    assert settings.max_sharpness_per_m2 == pytest.approx(
+        math.radians(10) / (3.8 * 10 / 3.6))
+    task = plan_task(s)
+    assert task.start_curvature == pytest.approx(math.tan(math.radians(5)) / 3.8)
+    assert task.min_radius_m == 15.0
