@@ -98,13 +98,35 @@ def _bern_elevate(c: np.ndarray, degree: int) -> np.ndarray:
     return c
 
 
-def _curvature_polys(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bernstein coefficients of ``N = x'y'' - y'x''`` and ``D = |r'|^2`` on ``t in [0, 1]``."""
+def _curvature_polys(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Bernstein coefficients of ``N = x'y'' - y'x''`` and ``D = |r'|^2`` on ``t in [0, 1]``.
+
+    Also returns their *magnitudes*: the same computation on absolute values, which bounds
+    the floating-point rounding error of each coefficient (running error analysis).
+    """
+    n = pts.shape[0] - 1
     h1 = _hodograph(pts)
-    h2 = _hodograph(h1) if h1.shape[0] > 1 else np.zeros((1, 2))
-    n = _bern_product(h1[:, 0], h2[:, 1]) - _bern_product(h1[:, 1], h2[:, 0])
-    d = _bern_product(h1[:, 0], h1[:, 0]) + _bern_product(h1[:, 1], h1[:, 1])
-    return n, d
+    h1m = n * (np.abs(pts[1:]) + np.abs(pts[:-1])) if n >= 1 else np.zeros((1, 2))
+    if h1.shape[0] > 1:
+        h2 = _hodograph(h1)
+        h2m = (n - 1) * (h1m[1:] + h1m[:-1])
+    else:
+        h2 = h2m = np.zeros((1, 2))
+    num = _bern_product(h1[:, 0], h2[:, 1]) - _bern_product(h1[:, 1], h2[:, 0])
+    num_m = _bern_product(h1m[:, 0], h2m[:, 1]) + _bern_product(h1m[:, 1], h2m[:, 0])
+    den = _bern_product(h1[:, 0], h1[:, 0]) + _bern_product(h1[:, 1], h1[:, 1])
+    den_m = _bern_product(h1m[:, 0], h1m[:, 0]) + _bern_product(h1m[:, 1], h1m[:, 1])
+    return num, den, num_m, den_m
+
+
+def _mag_derivative(c: np.ndarray) -> np.ndarray:
+    m = c.size - 1
+    return np.zeros(1) if m == 0 else m * (c[1:] + c[:-1])
+
+
+# Rounding margin, in units of machine epsilon times a coefficient's magnitude: covers the
+# coefficient construction (tens of operations) and up to 60 halvings (one rounding each).
+_ROUNDING = 256.0 * np.finfo(float).eps
 
 
 def _split_batch(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -133,71 +155,88 @@ class _Bound:
 def _certify_ratio(
     num: list[np.ndarray],
     den: list[np.ndarray],
+    num_err: np.ndarray,
+    den_err: np.ndarray,
     exponent: float,
     rel_tol: float,
+    abs_floor: float,
     max_levels: int = 60,
+    max_live: int = 4096,
 ) -> _Bound:
     """Certified ``max |A(t)| / D(t)^exponent`` over all pieces (rows of ``num`` / ``den``).
 
-    Breadth-first branch and bound, vectorised over all live intervals: an interval whose
-    Bernstein upper bound does not exceed ``(1 + rel_tol)`` times the best value attained so
-    far is retired (its bound is kept), the others are halved.
+    Breadth-first branch and bound, vectorised over all live intervals: on an interval,
+    ``|A| <= max |coeffs(A)| + err_A`` and ``D >= min coeffs(D) - err_D`` (the ``err`` terms
+    bound rounding). An interval whose upper bound is at most ``(1 + rel_tol)`` times the
+    best value attained so far, or at most ``abs_floor`` (numerically straight), is retired
+    and its bound kept; the others are halved. The result is the largest retired or live
+    bound, so it is rigorous even if the tolerance is not met within the limits.
     """
     deg_a = max(a.size for a in num) - 1
     deg_d = max(d.size for d in den) - 1
     A = np.stack([_bern_elevate(a, deg_a) for a in num])
     D = np.stack([_bern_elevate(d, deg_d) for d in den])
+    ea = np.asarray(num_err, dtype=float).copy()
+    ed = np.asarray(den_err, dtype=float).copy()
     seg = np.arange(len(num), dtype=float)
     lo = np.zeros(len(num))
     width = np.ones(len(num))
 
-    scale_d = float(np.max(np.abs(D))) if D.size else 0.0
-    if scale_d <= 0.0:
-        return _Bound(np.inf, np.inf, 0.0, True)  # every piece is a single point
-
     best, best_u = 0.0, float("nan")
     retired_upper = 0.0
-    for _level in range(max_levels + 1):
-        # values attained at the interval ends (Bernstein end coefficients are exact values)
+    for level in range(max_levels + 1):
+        # values at the interval ends (end coefficients are the polynomial's values there)
         for col, off in ((0, 0.0), (-1, 1.0)):
             dv = D[:, col]
-            if np.any(dv <= 0.0):
-                i = int(np.argmax(dv <= 0.0))
+            zero = dv <= ed
+            if np.any(zero):  # the speed vanishes at a parameter value: a cusp
+                i = int(np.argmax(zero))
                 return _Bound(np.inf, np.inf, float(seg[i] + lo[i] + off * width[i]), True)
             val = np.abs(A[:, col]) / dv**exponent
             i = int(np.argmax(val))
             if val[i] > best:
                 best, best_u = float(val[i]), float(seg[i] + lo[i] + off * width[i])
-        dmin = D.min(axis=1)
-        amax = np.abs(A).max(axis=1)
+        dmin = D.min(axis=1) - ed
+        amax = np.abs(A).max(axis=1) + ea
         pos = dmin > 0.0
         upper = np.full(dmin.shape, np.inf)
         upper[pos] = amax[pos] / dmin[pos] ** exponent
-        done = upper <= (1.0 + rel_tol) * best
+        done = (upper <= (1.0 + rel_tol) * best) | (upper <= abs_floor)
         if np.any(done):
             retired_upper = max(retired_upper, float(upper[done].max()))
         keep = ~done
         if not np.any(keep):
             return _Bound(max(retired_upper, best), best, best_u, False)
-        A, D, seg, lo, width = A[keep], D[keep], seg[keep], lo[keep], width[keep]
-        if _level == max_levels:
+        A, D, ea, ed = A[keep], D[keep], ea[keep], ed[keep]
+        seg, lo, width = seg[keep], lo[keep], width[keep]
+        if level == max_levels or 2 * seg.size > max_live:
             break
-        # halve every live interval
         al, ar = _split_batch(A)
         dl, dr = _split_batch(D)
-        A = np.concatenate([al, ar])
-        D = np.concatenate([dl, dr])
+        A, D = np.concatenate([al, ar]), np.concatenate([dl, dr])
+        ea, ed = np.concatenate([ea, ea]), np.concatenate([ed, ed])
         seg = np.concatenate([seg, seg])
         half = 0.5 * width
         lo = np.concatenate([lo, lo + half])
         width = np.concatenate([half, half])
-    # Bounds did not meet the tolerance: either the speed vanishes inside an interval
-    # (a cusp, D touches 0) or the ratio is unbounded there.
-    i = int(np.argmin(D.min(axis=1)))
-    if D[i].min() <= 1e-12 * scale_d:
+    # Limits reached. If the speed bound still touches zero, treat it as a cusp (the curve is
+    # undrivable there either way); otherwise return the rigorous, if looser, bound.
+    dmin = D.min(axis=1) - ed
+    if np.any(dmin <= 0.0):
+        i = int(np.argmin(dmin))
         return _Bound(np.inf, np.inf, float(seg[i] + lo[i] + 0.5 * width[i]), True)
-    upper_live = np.abs(A).max(axis=1) / D.min(axis=1) ** exponent
+    upper_live = (np.abs(A).max(axis=1) + ea) / dmin**exponent
     return _Bound(max(retired_upper, float(upper_live.max())), best, best_u, False)
+
+
+# Curvature below _STRAIGHT / (curve extent) counts as straight (radius above 1e9 extents):
+# such intervals are retired with their bound instead of being refined for a relative gap.
+_STRAIGHT = 1e-9
+
+
+def _extent(ps: list[np.ndarray]) -> float:
+    allp = np.vstack(ps)
+    return max(float(np.ptp(allp, axis=0).max()), 1e-300)
 
 
 def _check_tol(rel_tol: float) -> None:
@@ -215,11 +254,14 @@ class CertifiedRadius:
     Attributes
     ----------
     lower_m
-        Certified lower bound: the radius is ``>= lower_m`` everywhere (``inf`` for a
-        straight line, ``0`` when the curve has a cusp / zero speed).
+        Certified lower bound: the radius is ``>= lower_m`` everywhere (``0`` when the
+        curve has a cusp / zero speed). The bound includes a floating-point rounding margin,
+        so a straight line gets a huge finite value (at least 1e9 times the curve's extent)
+        rather than ``inf``.
     upper_m
         A radius actually attained (at ``at_u``), so the true minimum lies in
-        ``[lower_m, upper_m]``.
+        ``[lower_m, upper_m]``; ``upper_m <= (1 + rel_tol) * lower_m`` unless the curve is
+        numerically straight (then ``upper_m`` may be ``inf``).
     at_u
         Piecewise parameter (``to_bezier()`` convention) of the tightest point found, or of
         the cusp; ``nan`` for a straight line.
@@ -268,8 +310,17 @@ def certified_min_radius(curve: Any, rel_tol: float = 1e-3) -> CertifiedRadius:
     CertifiedRadius
     """
     _check_tol(rel_tol)
-    polys = [_curvature_polys(p) for p in pieces(curve)]
-    b = _certify_ratio([n for n, _ in polys], [d for _, d in polys], 1.5, rel_tol)
+    ps = pieces(curve)
+    polys = [_curvature_polys(p) for p in ps]
+    b = _certify_ratio(
+        [q[0] for q in polys],
+        [q[1] for q in polys],
+        np.array([_ROUNDING * q[2].max() for q in polys]),
+        np.array([_ROUNDING * q[3].max() for q in polys]),
+        1.5,
+        rel_tol,
+        _STRAIGHT / _extent(ps),
+    )
     if b.cusp:
         return CertifiedRadius(0.0, 0.0, b.at_u, True)
     lower = np.inf if b.upper == 0.0 else 1.0 / b.upper
@@ -280,13 +331,19 @@ def certified_min_radius(curve: Any, rel_tol: float = 1e-3) -> CertifiedRadius:
 def certified_max_curvature_rate(curve: Any, rel_tol: float = 1e-3) -> CertifiedRate:
     """Certified upper bound on ``|dκ/ds| = |N'D - 1.5 N D'| / D^3`` over the whole curve."""
     _check_tol(rel_tol)
-    nums, dens = [], []
-    for p in pieces(curve):
-        n, d = _curvature_polys(p)
+    ps = pieces(curve)
+    nums, dens, num_err, den_err = [], [], [], []
+    for p in ps:
+        n, d, nm, dm = _curvature_polys(p)
         m = _bern_product(_bern_derivative(n), d) - 1.5 * _bern_product(n, _bern_derivative(d))
+        mm = _bern_product(_mag_derivative(nm), dm) + 1.5 * _bern_product(nm, _mag_derivative(dm))
         nums.append(m)
         dens.append(d)
-    b = _certify_ratio(nums, dens, 3.0, rel_tol)
+        num_err.append(_ROUNDING * mm.max())
+        den_err.append(_ROUNDING * dm.max())
+    b = _certify_ratio(
+        nums, dens, np.array(num_err), np.array(den_err), 3.0, rel_tol, _STRAIGHT / _extent(ps) ** 2
+    )
     if b.cusp:
         return CertifiedRate(np.inf, np.inf, b.at_u, True)
     return CertifiedRate(float(b.upper), float(b.lower), b.at_u, False)
@@ -430,7 +487,7 @@ def end_heading_deg(curve: Any) -> float:
 
 
 def _signed_end_curvature(pts: np.ndarray, at_start: bool) -> float:
-    n, d = _curvature_polys(pts)
+    n, d, _, _ = _curvature_polys(pts)
     i = 0 if at_start else -1
     if d[i] <= 0.0:
         return float("nan")
