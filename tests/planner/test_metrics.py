@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -54,7 +56,9 @@ def _quadratic_length(p: np.ndarray) -> float:
     return antiderivative(1.0) - antiderivative(0.0)
 
 
-def _refined_extreme(values: callable, n_segments: int, maximise: bool) -> float:  # type: ignore[valid-type]
+def _refined_extreme(
+    values: Callable[[np.ndarray], np.ndarray], n_segments: int, maximise: bool
+) -> float:
     """Dense sample, then a fine grid around the best sample: close to the true extremum."""
     u = np.linspace(0.0, n_segments, 20001 * n_segments)
     v = values(u)
@@ -202,7 +206,7 @@ def test_certificate_error_paths() -> None:
         length(b, rtol=0.0)
 
 
-def _radius_fn(pw: PiecewiseBezier) -> callable:  # type: ignore[valid-type]
+def _radius_fn(pw: PiecewiseBezier) -> Callable[[np.ndarray], np.ndarray]:
     return lambda u: radius(pw, u)
 
 

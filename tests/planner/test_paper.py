@@ -11,6 +11,7 @@ import pytest
 
 from planner.paper import (
     CUBIC_SCHEMES,
+    PaperEntry,
     PaperReport,
     dubins_bounds,
     finite_difference_min_radius,
@@ -35,7 +36,7 @@ def report() -> PaperReport:
     return reproduce()
 
 
-def _by_label(entries: tuple, label: str):  # type: ignore[no-untyped-def]
+def _by_label(entries: tuple[PaperEntry, ...], label: str) -> PaperEntry:
     return next(e for e in entries if e.label == label)
 
 
