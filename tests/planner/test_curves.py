@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -73,7 +75,7 @@ def test_hodograph_split_elevate() -> None:
 
 
 @pytest.mark.parametrize("kind", [ca.SX, ca.MX])
-def test_bezier_symbolic_matches_numeric(kind: type) -> None:
+def test_bezier_symbolic_matches_numeric(kind: Any) -> None:
     P = kind.sym("P", 4, 2)
     b = Bezier(P)
     assert b.is_symbolic
@@ -216,7 +218,7 @@ def test_bspline_to_bezier_is_exact() -> None:
 
 
 @pytest.mark.parametrize("kind", [ca.SX, ca.MX])
-def test_bspline_symbolic_to_bezier(kind: type) -> None:
+def test_bspline_symbolic_to_bezier(kind: Any) -> None:
     s = _spline()
     P = kind.sym("P", s.n_control_points, 2)
     sym = BSpline(P, s.knots, 3)
@@ -328,7 +330,7 @@ def test_hybrid_paper_joints_are_tangent_continuous() -> None:
 
 def test_hybrid_paper_symbolic() -> None:
     z = ca.SX.sym("z", 2)
-    args = dict(HYB)
+    args: dict[str, Any] = dict(HYB)
     args["J1"] = z.T
     h = hybrid_paper(*args.values())
     ref = hybrid_paper(*HYB.values())
