@@ -3,16 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import yaml
 
 from scenarios.errors import InputError
 from scenarios.loader import DEFAULT_SCENARIO, bundled_names, load
-from scenarios.outputs import prepare_out_dir
+from scenarios.outputs import check_writable_file, prepare_out_dir
 from scenarios.schema import Scenario
+
+if TYPE_CHECKING:
+    from scenarios.pipeline import CaseOutcome
 
 
 class _Parser(argparse.ArgumentParser):
@@ -60,6 +65,89 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from scenarios import paper_cmd
+
+    return paper_cmd.run(args)
+
+
+def _print_track(outcome: CaseOutcome) -> None:
+    p = outcome.plan
+    print(f"plan   {p.model}/{p.continuity}: {p.status}; length {p.length_m:.2f} m "
+          f"(Dubins bound {p.lower_bound_length_m:.2f} m, ratio {p.length_ratio:.4f}), "
+          f"certified R_min {p.min_radius_m:.2f} m, {outcome.plan_time_s:.2f} s")
+    tr = outcome.tracking
+    if tr is None:
+        print(f"track  not run: {outcome.reason}")
+        return
+    m = tr.metrics
+    print(f"forward  cross-track max {m.forward_max_cross_track_m:.3f} m, RMS "
+          f"{m.forward_rms_cross_track_m:.3f} m; end {m.forward_end_position_error_m:.3f} m, "
+          f"{m.forward_end_heading_error_deg:.2f}°")
+    print(f"reverse  trailer lateral {m.final_lateral_error_m:.3f} m, heading "
+          f"{m.final_heading_error_deg:.2f}°, stop {m.final_stop_error_m:.3f} m; max |hitch| "
+          f"{m.max_hitch_deg:.1f}°, wall clearance {m.min_wall_clearance_m:.2f} m")
+    print(f"nmpc     {len(tr.inputs)} steps, median {m.step_time_median_ms:.1f} ms, p99 "
+          f"{m.step_time_p99_ms:.1f} ms, fallbacks {m.fallbacks}; {outcome.track_time_s:.1f} s")
+    print(f"status   {tr.status}: {tr.reason}")
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from scenarios import report
+    from scenarios.pipeline import run_scenario
+
+    out = prepare_out_dir(args.out)
+    json_path = check_writable_file(args.json) if args.json else None
+    scenario = load(args.scenario, args.overrides)
+    outcome = run_scenario(scenario)
+    _print_track(outcome)
+    tracking = report.tracking_summary(outcome.tracking) if outcome.tracking else None
+    plan_json = outcome.plan.to_json_dict()
+    summary = (scenario, plan_json, tracking, outcome.status, outcome.parked)
+    written = [report.write_summary(out / "summary.json", *summary)]
+    if outcome.tracking is not None and outcome.path is not None:
+        params = scenario.vehicle_params()
+        written.append(report.write_trajectory(out, outcome.tracking))
+        written += report.write_figures(out, scenario, params, outcome.path, outcome.tracking)
+        if args.gif:
+            written.append(report.write_gif(out, scenario, params, outcome.path,
+                                            outcome.tracking))
+    if json_path is not None:
+        written.append(report.write_summary(json_path, *summary))
+    print("wrote    " + ", ".join(str(w) for w in written))
+    return 0 if outcome.parked else 1
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from scenarios import study, study_report
+    from scenarios.pipeline import run_case
+
+    if not args.vary:
+        raise InputError("semipark study: give at least one --vary KEY=SPEC, "
+                         "e.g. --vary start.heading_deg=0:30:4")
+    if args.workers < 1:
+        raise InputError(f"--workers must be >= 1, got {args.workers}")
+    variations = [study.parse_vary(spec) for spec in args.vary]
+    cases = study.build_cases(args.scenario, tuple(args.overrides), variations)
+    out = prepare_out_dir(args.out)
+    try:
+        records = study.run_study(args.scenario, cases, out, run_case, workers=args.workers,
+                                  scheduler=args.scheduler, resume=args.resume)
+    except study.StudyInterruptedError as exc:
+        print(f"semipark: {exc}", file=sys.stderr)
+        return 1
+    keys = [v.key for v in variations]
+    table = study_report.rows(records, keys)
+    study_report.write_csv(out / "summary.csv", table)
+    text = study_report.markdown(table, keys)
+    (out / "summary.md").write_text(text, encoding="utf-8")
+    for key in keys:
+        study_report.plot_against(out, table, key)
+    print(text, end="")
+    print(f"wrote {out / study.RESULTS}, {out / 'summary.csv'}, {out / 'summary.md'} and plots")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="semipark", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -78,6 +166,33 @@ def build_parser() -> argparse.ArgumentParser:
                    help="steering angle held after the ramp (default: the planner's R_min)")
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory")
     p.set_defaults(func=_cmd_simulate)
+
+    from scenarios import paper_cmd
+
+    p = sub.add_parser("paper", help="re-evaluate the paper's schemes beside its numbers")
+    paper_cmd.add_arguments(p)
+    p.set_defaults(func=_cmd_paper)
+
+    p = sub.add_parser("track", help="plan, then park in closed loop (forward, straighten, "
+                                     "reverse); exit 0 when parked")
+    _add_scenario_arguments(p)
+    p.add_argument("--json", type=Path, default=None, metavar="PATH",
+                   help="also write summary.json to PATH")
+    p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out)")
+    p.add_argument("--gif", action="store_true", help="also write animation.gif")
+    p.set_defaults(func=_cmd_track)
+
+    p = sub.add_parser("study", help="plan and track the cross product of varied keys")
+    _add_scenario_arguments(p)
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=SPEC",
+                   help="SPEC a,b,c or start:stop:count; repeat for a cross product")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                   help="local worker processes (default: one per core)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="run on a Dask cluster, e.g. tcp://host:8786")
+    p.add_argument("--resume", action="store_true", help="skip cases already in results.jsonl")
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.set_defaults(func=_cmd_study)
     return parser
 
 

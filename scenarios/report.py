@@ -49,10 +49,10 @@ def tracking_summary(result: TrackResult) -> dict[str, Any]:
             "duration_s": float(result.t[-1]), "steps": len(result.inputs), **metrics}
 
 
-def write_summary(out: Path, scenario: Scenario, plan: dict[str, Any],
+def write_summary(path: Path, scenario: Scenario, plan: dict[str, Any],
                   tracking: dict[str, Any] | None, status: str, parked: bool) -> Path:
     """``summary.json``: the plan JSON, the tracking metrics, the verdict and the scenario."""
-    return write_json(out / "summary.json", {
+    return write_json(path, {
         "status": status, "parked": parked, "plan": plan, "tracking": tracking,
         "scenario": scenario.model_dump(mode="json"),
     })

@@ -1,0 +1,146 @@
+"""The job end to end: scenario → plan → sampled reference → NMPC in closed loop → result.
+
+Solvers are expensive to build and cheap to reuse, so each process keeps the NMPC trackers it
+has built (keyed by vehicle and settings); the planner caches its NLPs itself. A study's
+worker therefore builds each solver once and reuses it for every case it runs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from planner.plan import PlanResult, plan
+
+from scenarios.convert import (
+    plan_settings,
+    plan_task,
+    plant_mismatch,
+    plant_noise,
+    tracker_settings,
+)
+from scenarios.loader import load
+from scenarios.schema import Scenario
+from tracker.closed_loop import TrackResult, run
+from tracker.nmpc import NmpcTracker
+from tracker.reference import Reference, SampledPath, Slot
+from tracker.settings import TrackerSettings
+from vehicle.params import VehicleParams
+from vehicle.simulate import Plant
+
+SAMPLE_DS_M = 0.05
+"""Spacing of the planned path handed to the tracker."""
+
+
+def plan_scenario(scenario: Scenario) -> PlanResult:
+    """Plan the forward leg of ``scenario``."""
+    return plan(plan_task(scenario), plan_settings(scenario))
+
+
+def sampled_path(result: PlanResult, ds: float = SAMPLE_DS_M) -> SampledPath:
+    """The planned curve as the arrays the tracker takes (s, x, y, heading, curvature)."""
+    samples = result.sample(ds)
+    return SampledPath(s=samples["s"], x=samples["x"], y=samples["y"],
+                       heading=samples["heading"], curvature=samples["curvature"])
+
+
+def start_state(scenario: Scenario) -> np.ndarray:
+    """(x, y, θ0, θ1, δ) at the start: θ1 = θ0 − hitch."""
+    s = scenario.start
+    th0 = math.radians(s.heading_deg)
+    return np.array([s.x_m, s.y_m, th0, th0 - math.radians(s.hitch_deg), math.radians(s.steer_deg)])
+
+
+def slot_of(scenario: Scenario) -> Slot:
+    sl = scenario.slot
+    return Slot(x_m=sl.x_m, y_m=sl.y_m, heading_deg=sl.heading_deg, width_m=sl.width_m,
+                depth_m=sl.depth_m)
+
+
+_TRACKERS: dict[str, NmpcTracker] = {}
+
+
+def tracker_for(params: VehicleParams, settings: TrackerSettings) -> NmpcTracker:
+    """The process's NMPC for this vehicle and these settings, built on first use."""
+    key = repr((params, settings))  # settings hold a mapping proxy: key by value, not hash
+    if key not in _TRACKERS:
+        if len(_TRACKERS) >= 8:
+            _TRACKERS.pop(next(iter(_TRACKERS)))
+        _TRACKERS[key] = NmpcTracker(params, settings)
+    return _TRACKERS[key]
+
+
+def track(scenario: Scenario, path: SampledPath) -> TrackResult:
+    """Drive ``path``, straighten and reverse into the slot, in closed loop on the plant."""
+    params = scenario.vehicle_params()
+    settings = tracker_settings(scenario)
+    reference = Reference(path, slot_of(scenario), params, settings)
+    plant = Plant(params, start_state(scenario), plant_mismatch(scenario), plant_noise(scenario),
+                  seed=scenario.plant.seed)
+    return run(reference, tracker_for(params, settings), plant)
+
+
+@dataclass(frozen=True)
+class CaseOutcome:
+    """One scenario planned and (if the plan succeeded) tracked."""
+
+    scenario: Scenario
+    plan: PlanResult
+    path: SampledPath | None
+    tracking: TrackResult | None
+    plan_time_s: float
+    track_time_s: float
+
+    @property
+    def status(self) -> str:
+        if not self.plan.success:
+            return f"plan_{self.plan.status}"
+        assert self.tracking is not None
+        return self.tracking.status
+
+    @property
+    def parked(self) -> bool:
+        return self.tracking is not None and bool(self.tracking.parked)
+
+    @property
+    def reason(self) -> str:
+        if not self.plan.success:
+            return f"planning failed: {self.plan.reason}"
+        assert self.tracking is not None
+        return self.tracking.reason
+
+
+def run_scenario(scenario: Scenario) -> CaseOutcome:
+    """Plan, then track when the plan is verified."""
+    t0 = time.perf_counter()
+    result = plan_scenario(scenario)
+    t1 = time.perf_counter()
+    if not result.success:
+        return CaseOutcome(scenario, result, None, None, t1 - t0, 0.0)
+    path = sampled_path(result)
+    tracking = track(scenario, path)
+    return CaseOutcome(scenario, result, path, tracking, t1 - t0, time.perf_counter() - t1)
+
+
+def run_case(source: str, overrides: tuple[str, ...]) -> dict[str, Any]:
+    """A study case: load, plan, track; a JSON-ready record (what results.jsonl holds)."""
+    from scenarios.report import tracking_summary
+
+    t0 = time.perf_counter()
+    outcome = run_scenario(load(source, overrides))
+    record: dict[str, Any] = {
+        "status": outcome.status,
+        "parked": outcome.parked,
+        "reason": outcome.reason,
+        "plan": outcome.plan.to_json_dict(),
+        "tracking": tracking_summary(outcome.tracking) if outcome.tracking else None,
+        "plan_time_s": outcome.plan_time_s,
+        "track_time_s": outcome.track_time_s,
+        "time_s": time.perf_counter() - t0,
+    }
+    if outcome.tracking is not None:
+        record["solve_time_total_s"] = float(np.sum(outcome.tracking.solve_time_s))
+    return record
