@@ -1,0 +1,271 @@
+"""NMPC step time: semipark (IPOPT, RTI) against do-mpc, same model, horizon and cost.
+
+do-mpc is what a user would otherwise pick; it runs in its default configuration (orthogonal
+collocation on finite elements, Radau, degree 2, IPOPT with MUMPS). Every controller drives
+the same plant (the shared CVODES simulator) along the same reference in closed loop, so the
+step times are measured on the problems each controller actually meets, and the tracking
+errors can be compared at the same time. Controllers run one after the other in one process;
+the ratios, not the absolute times, are the result (other load on the machine slows all).
+
+    .venv/bin/python benchmarks/bench_nmpc.py                # forward leg, start heading 0°
+    .venv/bin/python benchmarks/bench_nmpc.py --phase reverse
+    .venv/bin/python benchmarks/bench_nmpc.py --sweep        # full manoeuvre table, 0–30°
+
+Requires the ``bench`` extra (``pip install -e .[bench]``) for do-mpc.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import time
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from tracker.closed_loop import run
+from tracker.metrics import point_to_polyline_distance
+from tracker.nmpc import NmpcTracker
+from tracker.paths import clothoid_path
+from tracker.reference import PhaseReference, Reference, Slot
+from tracker.settings import InputWeights, TrackerSettings
+from vehicle.kinematics import dynamics, trailer_axle
+from vehicle.params import VehicleParams
+from vehicle.simulate import Mismatch, Noise, Plant
+
+
+def _bench_settings(solver: str) -> TrackerSettings:
+    # do-mpc's terminal cost cannot see the inputs: drop R_t on both sides for an equal cost.
+    base = TrackerSettings(solver=solver)
+    w = base.weights
+    no_rt = {name: dataclasses.replace(getattr(w, name), R_t=InputWeights())
+             for name in ("forward", "straighten", "reverse")}
+    return dataclasses.replace(base, weights=dataclasses.replace(w, **no_rt))
+
+
+class DoMpcTracker:
+    """The same OCP in do-mpc: same model function, horizon, step, weights and bounds.
+
+    Differences: do-mpc discretises by collocation (its default) instead of RK4 shooting, and
+    the acceleration limit |Δv| <= a dt is only penalised (do-mpc has no constraint on input
+    changes); the acceleration *weight* is the same (do-mpc's rterm on Δv).
+    """
+
+    def __init__(self, params: VehicleParams, settings: TrackerSettings, phase: str) -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            import do_mpc
+
+        self.N, self.dt = settings.horizon, settings.dt_s
+        w = settings.weights.for_phase(phase)
+        model = do_mpc.model.Model("continuous")
+        names = ("px", "py", "th0", "th1", "delta")
+        xs = [model.set_variable("_x", n) for n in names]
+        v = model.set_variable("_u", "v")
+        dd = model.set_variable("_u", "delta_dot")
+        ref = model.set_variable("_tvp", "ref", shape=(9, 1))  # tractor 3, trailer 3, ψ, δ, v
+        xdot = dynamics(ca.vertcat(*xs), ca.vertcat(v, dd), ca.DM(params.lengths))
+        for i, n in enumerate(names):
+            model.set_rhs(n, xdot[i])
+        model.setup()
+        _, a, L1 = (float(c) for c in params.lengths)
+        px, py, th0, th1, delta = xs
+
+        def err(q: tuple[float, ...]) -> Any:
+            ax = px + a * ca.cos(th0) - L1 * ca.cos(th1)
+            ay = py + a * ca.sin(th0) - L1 * ca.sin(th1)
+            total = 0
+            terms = []
+            for (qx, qy, th), r0 in (((px, py, th0), 0), ((ax, ay, th1), 3)):
+                c, s = ca.cos(ref[r0 + 2]), ca.sin(ref[r0 + 2])
+                dx, dy = qx - ref[r0], qy - ref[r0 + 1]
+                terms += [c * dx + s * dy, -s * dx + c * dy, th - ref[r0 + 2]]
+            terms += [th0 - th1 - ref[6], delta - ref[7]]
+            for weight, e in zip(q, terms, strict=True):
+                total = total + weight * e**2
+            return total
+
+        rp = w.R_p
+        lterm = err(w.Q_p.as_tuple()) + rp.speed * (v - ref[8]) ** 2 + rp.steer_rate * dd**2
+        mpc = do_mpc.controller.MPC(model)
+        mpc.settings.n_horizon = self.N
+        mpc.settings.t_step = self.dt
+        mpc.settings.supress_ipopt_output()
+        mpc.set_objective(lterm=lterm, mterm=err(w.Q_t.as_tuple()))
+        mpc.set_rterm(v=rp.accel / self.dt**2, delta_dot=0.0)
+        dmax, rate = params.max_steer_rad, params.max_steer_rate_radps
+        mpc.bounds["lower", "_x", "delta"] = -dmax
+        mpc.bounds["upper", "_x", "delta"] = dmax
+        mpc.bounds["lower", "_u", "delta_dot"] = -rate
+        mpc.bounds["upper", "_u", "delta_dot"] = rate
+        vmax = ((params.forward_speed_mps if phase != "reverse" else params.reverse_speed_mps)
+                * (1 + settings.speed_margin))
+        mpc.bounds["lower", "_u", "v"] = 0.0 if phase != "reverse" else -vmax
+        mpc.bounds["upper", "_u", "v"] = vmax if phase != "reverse" else 0.0
+        hmax = math.radians(params.max_hitch_deg)
+        mpc.set_nl_cons("hitch_hi", th0 - th1, ub=hmax)
+        mpc.set_nl_cons("hitch_lo", th1 - th0, ub=hmax)
+        self._tvp = mpc.get_tvp_template()
+        self._window: Any = None
+
+        def tvp_fun(_t: float) -> Any:
+            win = self._window
+            if win is None:  # do-mpc probes the function once at set-up
+                return self._tvp
+            for k in range(self.N + 1):
+                speed = win.speed[min(k, self.N - 1)]
+                self._tvp["_tvp", k, "ref"] = np.concatenate(
+                    [win.tractor[k], win.trailer[k], [win.hitch[k], win.steer[k], speed]])
+            return self._tvp
+
+        mpc.set_tvp_fun(tvp_fun)
+        mpc.setup()
+        self.mpc = mpc
+        self._started = False
+
+    def step(self, x_meas: np.ndarray, window: Any) -> np.ndarray:
+        self._window = window
+        if not self._started:
+            self.mpc.x0 = x_meas
+            self.mpc.set_initial_guess()
+            self._started = True
+        return np.asarray(self.mpc.make_step(x_meas.reshape(-1, 1))).reshape(-1)
+
+
+StepFn = Callable[[np.ndarray, Any, float], np.ndarray]
+
+
+def _do_mpc_step(dm: DoMpcTracker) -> StepFn:
+    def step(x: np.ndarray, window: Any, _v: float) -> np.ndarray:
+        return dm.step(x, window)
+    return step
+
+
+def _semipark_step(tracker: NmpcTracker, phase: str) -> StepFn:
+    def step(x: np.ndarray, window: Any, v: float) -> np.ndarray:
+        return tracker.step(x, window, phase, v).u
+    return step
+
+
+def _closed_loop(step: StepFn, phase_ref: PhaseReference,
+                 plant: Plant, N: int, dt: float, extra_s: float = 2.0) -> dict[str, Any]:
+    times, states = [], [plant.state.copy()]
+    tau, v_prev = 0.0, 0.0
+    while tau < phase_ref.duration + extra_s:
+        window = phase_ref.window(tau, N, dt)
+        x_meas = plant.measure()
+        t0 = time.perf_counter()
+        u = step(x_meas, window, v_prev)
+        times.append(time.perf_counter() - t0)
+        plant.step(u, dt)
+        states.append(plant.state.copy())
+        v_prev = float(u[0])
+        tau += dt
+    return {"times": np.array(times), "states": np.array(states)}
+
+
+def _errors(phase: str, states: np.ndarray, reference: Reference) -> dict[str, float]:
+    if phase == "forward":
+        path = np.column_stack([reference.path.x, reference.path.y])
+        d = point_to_polyline_distance(states[:, :2], path)
+        g = reference.goal
+        end = states[-1]
+        return {"max_err_m": float(d.max()), "rms_err_m": float(np.sqrt(np.mean(d**2))),
+                "end_pos_m": math.hypot(end[0] - g["x"], end[1] - g["y"]),
+                "end_head_deg": math.degrees(end[2] - g["heading"])}
+    axle = trailer_axle(states, reference.lengths)
+    lat = np.abs(reference.slot.lateral(axle))
+    end = states[-1]
+    return {"max_err_m": float(lat.max()), "rms_err_m": float(np.sqrt(np.mean(lat**2))),
+            "end_pos_m": float(abs(reference.slot.station(axle[-1]) - reference.stop_station)),
+            "end_head_deg": math.degrees(end[3] - reference.slot.heading_rad)}
+
+
+def compare(heading_deg: float, phase: str) -> None:
+    """One closed-loop phase per controller; print step times, ratios and errors."""
+    params = VehicleParams()
+    path = clothoid_path(start=(-10.0, 10.0, heading_deg))
+    settings = _bench_settings("ipopt")
+    reference = Reference(path, Slot(), params, settings)
+    if phase == "forward":
+        h = math.radians(heading_deg)
+        x0 = np.array([-10.0, 10.0, h, h, 0.0])
+    else:  # lined up in front of the slot, 5 cm off the line and 1° skewed: a real correction
+        g = reference.goal
+        th = g["heading"] + math.radians(1.0)
+        x0 = np.array([g["x"] + 0.05, g["y"] + 10.0, th, th, 0.0])
+    phase_ref = reference.phase(phase, x0)
+    results: dict[str, dict[str, Any]] = {}
+    for name in ("semipark-ipopt", "semipark-rti", "do-mpc"):
+        plant = Plant(params, x0)
+        if name == "do-mpc":
+            step = _do_mpc_step(DoMpcTracker(params, settings, phase))
+        else:
+            step = _semipark_step(NmpcTracker(params, _bench_settings(name.split("-")[1])), phase)
+        results[name] = _closed_loop(step, phase_ref, plant, settings.horizon, settings.dt_s)
+        results[name].update(_errors(phase, results[name]["states"], reference))
+    base = float(np.median(results["do-mpc"]["times"]))
+    print(f"phase {phase}, start heading {heading_deg:g}°, horizon {settings.horizon} × "
+          f"{settings.dt_s} s, {len(results['do-mpc']['times'])} steps")
+    print(f"{'controller':16s} {'median ms':>9s} {'p99 ms':>8s} {'max ms':>8s} {'speed-up':>8s} "
+          f"{'max err m':>9s} {'rms err m':>9s} {'end pos m':>9s} {'end head°':>9s}")
+    for name, r in results.items():
+        t = r["times"] * 1e3
+        print(f"{name:16s} {np.median(t):9.2f} {np.percentile(t, 99):8.2f} {t.max():8.2f} "
+              f"{base * 1e3 / np.median(t):8.1f} {r['max_err_m']:9.4f} {r['rms_err_m']:9.4f} "
+              f"{r['end_pos_m']:9.4f} {r['end_head_deg']:9.3f}")
+
+
+def sweep(solvers: tuple[str, ...]) -> None:
+    """The full manoeuvre for start headings 0–30°, nominal and mismatch + noise."""
+    params = VehicleParams()
+    cols = ("xt_max", "xt_rms", "fwd_pos", "fwd_head", "lat", "head", "stop", "hitch_max",
+            "med_ms", "p99_ms", "fb", "clear")
+    header = " ".join(f"{c:>8s}" for c in cols)
+    print(f"{'solver':6s} {'case':7s} {'hdg':>3s} {'status':10s} {header}")
+    for solver in solvers:
+        settings = TrackerSettings(solver=solver)
+        tracker = NmpcTracker(params, settings)
+        for case in ("nominal", "mm+noise"):
+            for heading in (0.0, 10.0, 20.0, 30.0):
+                reference = Reference(clothoid_path(start=(-10.0, 10.0, heading)), Slot(),
+                                      params, settings)
+                h = math.radians(heading)
+                x0 = np.array([-10.0, 10.0, h, h, 0.0])
+                if case == "nominal":
+                    plant = Plant(params, x0)
+                else:
+                    plant = Plant(params, x0, mismatch=Mismatch(trailer_wheelbase_scale=1.1),
+                                  noise=Noise(position_m=0.02, heading_deg=0.2),
+                                  seed=int(heading))
+                result = run(reference, tracker, plant)
+                m = result.metrics
+                vals = (m.forward_max_cross_track_m, m.forward_rms_cross_track_m,
+                        m.forward_end_position_error_m, m.forward_end_heading_error_deg,
+                        m.final_lateral_error_m, m.final_heading_error_deg, m.final_stop_error_m,
+                        m.max_hitch_deg, m.step_time_median_ms, m.step_time_p99_ms,
+                        m.fallbacks, m.min_wall_clearance_m)
+                print(f"{solver:6s} {case:7s} {heading:3.0f} {result.status:10s} "
+                      + " ".join(f"{v:8.4f}" if isinstance(v, float) else f"{v:8d}" for v in vals),
+                      flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--heading", type=float, default=0.0, help="start heading [deg]")
+    parser.add_argument("--phase", choices=("forward", "reverse"), default="forward")
+    parser.add_argument("--sweep", action="store_true", help="full-manoeuvre table instead")
+    parser.add_argument("--solvers", default="ipopt,rti", help="for --sweep")
+    args = parser.parse_args()
+    if args.sweep:
+        sweep(tuple(args.solvers.split(",")))
+    else:
+        compare(args.heading, args.phase)
+
+
+if __name__ == "__main__":
+    main()
