@@ -1,0 +1,63 @@
+"""``semipark plan``: plan the forward leg, print a short table, write figures and JSON."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from planner.plan import PlanResult, plan
+from planner.settings import PlanSettings, PlanTask
+from scenarios.outputs import check_writable_file, prepare_out_dir, write_json
+
+__all__ = ["add_arguments", "format_table", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--json PATH`` and ``--out DIR`` (the lead's cli adds the scenario options)."""
+    parser.add_argument("--json", type=Path, default=None, metavar="PATH",
+                        help="write the plan summary as JSON to PATH")
+    parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                        help="directory for the figures (default out)")
+
+
+def _f(v: float, fmt: str) -> str:
+    return format(v, fmt) if math.isfinite(v) else "-"
+
+
+def format_table(result: PlanResult) -> str:
+    """A two-line table: one header, one row."""
+    cols = [
+        ("model", result.model, 9), ("cont", result.continuity, 4),
+        ("status", result.status, 19), ("length m", _f(result.length_m, ".2f"), 8),
+        ("Dubins m", _f(result.lower_bound_length_m, ".2f"), 8),
+        ("ratio", _f(result.length_ratio, ".4f"), 6),
+        ("cert R m", _f(result.min_radius_m, ".3f"), 8),
+        ("start°", _f(result.start_heading_deg, ".2f"), 6),
+        ("end°", _f(result.end_heading_deg, ".2f"), 6),
+        ("time s", _f(result.solve_time_s, ".2f"), 6),
+    ]
+    head = "  ".join(name.ljust(w) for name, _, w in cols)
+    row = "  ".join(str(val).ljust(w) for _, val, w in cols)
+    return f"{head}\n{row}"
+
+
+def run(args: argparse.Namespace, task: PlanTask, settings: PlanSettings) -> int:
+    """Plan ``task`` with ``settings``; exit code 0 on a verified plan, 1 otherwise."""
+    from scenarios.report_plan import write_plan_figures
+
+    out = prepare_out_dir(args.out)
+    json_path = check_writable_file(args.json) if args.json else None
+    result = plan(task, settings)
+    print(format_table(result))
+    print(f"{result.status}: {result.reason}")
+    if not result.success and result.violations:
+        worst = ", ".join(f"{k}={v:.3g}" for k, v in result.violations.items() if v > 0)
+        if worst:
+            print(f"violations: {worst}")
+    written = write_plan_figures(out, result, task, settings)
+    if json_path is not None:
+        write_json(json_path, result.to_json_dict())
+        written.append(json_path)
+    print("wrote " + ", ".join(str(w) for w in written))
+    return 0 if result.success else 1

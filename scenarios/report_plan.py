@@ -1,0 +1,99 @@
+"""Figures of a planned path: the path with its control polygon, curvature and heading vs s."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: figures are files, never windows
+import matplotlib.pyplot as plt
+import numpy as np
+
+from planner.curves import BSpline
+from planner.dubins import dubins_lower_bound
+from planner.plan import PlanResult
+from planner.settings import PlanSettings, PlanTask
+
+__all__ = ["write_plan_figures"]
+
+
+def _control_polygons(result: PlanResult) -> list[np.ndarray]:
+    curve = result.curve
+    if curve is None:
+        return []
+    if isinstance(curve, BSpline):
+        return [np.asarray(curve.control_points)]
+    return [np.asarray(s.control_points) for s in curve.segments]
+
+
+def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
+                       settings: PlanSettings) -> list[Path]:
+    """Write ``plan_path.png`` and ``plan_profiles.png`` into ``out``; return their paths."""
+    written: list[Path] = []
+    r_min = task.min_radius_m
+    dubins = dubins_lower_bound(task.start_xy, task.start_heading_rad, task.goal_xy,
+                                task.goal_heading_rad, task.heading_tolerance_rad, r_min)
+    ref = dubins.sample(0.25)
+    title = (f"{result.model}/{result.continuity}: {result.status}"
+             + (f", L = {result.length_m:.2f} m, R ≥ {result.min_radius_m:.2f} m"
+                if result.curve is not None else ""))
+
+    fig, ax = plt.subplots(figsize=(6.5, 7.0))
+    ax.plot(ref["x"], ref["y"], color="0.6", lw=1.0, ls="--",
+            label=f"Dubins bound ({dubins.word}, {dubins.total_length:.2f} m)")
+    if result.curve is not None:
+        smp = result.sample(0.1)
+        ax.plot(smp["x"], smp["y"], color="C0", lw=2.0, label="planned path")
+        for i, poly in enumerate(_control_polygons(result)):
+            ax.plot(poly[:, 0], poly[:, 1], color="C1", lw=0.8, marker="o", ms=3,
+                    label="control polygon" if i == 0 else None)
+    for (x, y), th, name in ((task.start_xy, task.start_heading_rad, "start"),
+                             (task.goal_xy, task.goal_heading_rad, "goal")):
+        ax.annotate("", xy=(x + 4 * np.cos(th), y + 4 * np.sin(th)), xytext=(x, y),
+                    arrowprops={"arrowstyle": "->", "color": "k"})
+        ax.plot([x], [y], "ks", ms=5)
+        ax.text(x + 0.5, y - 1.5, name)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    path = out / "plan_path.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
+    a1.step(ref["s"], ref["curvature"], where="post", color="0.6", lw=1.0,
+            label="Dubins bound")
+    a2.plot(ref["s"], np.degrees(ref["heading"]), color="0.6", lw=1.0, label="Dubins bound")
+    if result.curve is not None:
+        smp = result.sample(0.05)
+        a1.plot(smp["s"], smp["curvature"], color="C0", lw=1.8, label="planned")
+        a2.plot(smp["s"], np.degrees(smp["heading"]), color="C0", lw=1.8, label="planned")
+    for k in (1.0 / r_min, -1.0 / r_min):
+        a1.axhline(k, color="C3", ls="--", lw=1.0,
+                   label=f"±1/R_min (R_min = {r_min:g} m)" if k > 0 else None)
+    goal_deg = np.degrees(task.goal_heading_rad)
+    tol_deg = np.degrees(task.heading_tolerance_rad)
+    a2.axhline(goal_deg, color="C3", ls="--", lw=1.0, label="goal heading")
+    if tol_deg > 0:
+        for off in (-tol_deg, tol_deg):
+            a2.axhline(goal_deg + off, color="C3", ls=":", lw=0.8)
+    a1.set_ylabel("curvature κ [1/m]")
+    a2.set_ylabel("heading [deg]")
+    a2.set_xlabel("arc length s [m]")
+    if settings.continuity == "g2":
+        a1.set_title(f"|dκ/ds| limit {settings.sharpness_per_m2:.4f} 1/m²", fontsize=9)
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize=8)
+    path = out / "plan_profiles.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+    return written
