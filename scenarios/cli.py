@@ -65,6 +65,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from scenarios import plan_cmd
+    from scenarios.convert import plan_settings, plan_task
+
+    scenario = load(args.scenario, args.overrides)
+    return plan_cmd.run(args, plan_task(scenario), plan_settings(scenario))
+
+
 def _cmd_paper(args: argparse.Namespace) -> int:
     from scenarios import paper_cmd
 
@@ -167,7 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory")
     p.set_defaults(func=_cmd_simulate)
 
-    from scenarios import paper_cmd
+    from scenarios import paper_cmd, plan_cmd
+
+    p = sub.add_parser("plan", help="plan the forward leg: optimal, certified control points")
+    _add_scenario_arguments(p)
+    plan_cmd.add_arguments(p)
+    p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("paper", help="re-evaluate the paper's schemes beside its numbers")
     paper_cmd.add_arguments(p)
