@@ -1,0 +1,153 @@
+"""Planner benchmark on the paper scenario: lengths vs the Dubins bound, times, grid search.
+
+For each model (hybrid in g1 and g2) at start headings 0/10/20/30° (goal exactly 90°):
+length, Dubins bound, ratio, certified R and the median plan() time over repeated runs.
+In the same run, a brute-force grid search at the paper's search ranges:
+
+* quadratic: P1 on a 0.1 m grid over x ∈ [-10, 15], y ∈ [5, 50] (113 151 curves), with the
+  paper's goal tolerance 90° ± 5° for both grid and plan(). A grid point almost never lies
+  exactly on the start ray, so the grid's start heading is relaxed to ±0.25° (the angle a
+  0.1 m cell subtends ~20 m away) — a superset of plan()'s exact start heading;
+* cubic: the paper's virtual arc lengths L1, L2 (P1 on the start ray, P2 on the goal ray)
+  on a 1 m grid over [1, 50] m each (2 500 curves).
+
+A grid curve is feasible when its certified radius is >= R_min·(1 - 1e-4); the check is that
+no feasible grid curve is shorter than plan()'s (when plan() says infeasible: that the grid
+finds no feasible curve either), and the time ratio grid / plan.
+
+    python benchmarks/bench_planner.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import numpy as np
+
+from planner import metrics
+from planner.curves import Bezier
+from planner.plan import PlanResult, plan
+from planner.problem import clear_cache
+from planner.settings import Continuity, Model, PlanSettings, PlanTask
+
+HEADINGS = (0, 10, 20, 30)
+CASES: tuple[tuple[Model, Continuity], ...] = (
+    ("quadratic", "g1"), ("cubic", "g1"), ("bspline", "g1"), ("hybrid", "g1"), ("hybrid", "g2"),
+)
+R_MIN = 15.0
+R_OK = R_MIN * (1 - 1e-4)
+QUAD_START_TOL_DEG = 0.25
+
+
+def _sampled_radius(ctrl: np.ndarray, n: int = 200) -> np.ndarray:
+    """Sampled min radius of a batch of Bezier curves (cheap prefilter; certified later)."""
+    deg = ctrl.shape[1] - 1
+    t = np.linspace(0.0, 1.0, n)
+    from planner.curves import bernstein_matrix
+
+    h1 = deg * np.diff(ctrl, axis=1)
+    h2 = (deg - 1) * np.diff(h1, axis=1)
+    d1 = np.einsum("tk,bkd->btd", bernstein_matrix(deg - 1, t), h1)
+    d2 = np.einsum("tk,bkd->btd", bernstein_matrix(deg - 2, t), h2)
+    cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    sp = np.hypot(d1[..., 0], d1[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = sp**3 / np.abs(cross)
+    return np.nanmin(np.where(sp > 1e-9, r, 0.0), axis=1)
+
+
+def _certify_best(ctrl: np.ndarray, prefilter: np.ndarray) -> tuple[float, int]:
+    """Shortest certified-feasible curve among ``ctrl[prefilter]``: (length, count feasible)."""
+    best, count = math.inf, 0
+    for c in ctrl[prefilter]:
+        b = Bezier(c)
+        if metrics.certified_min_radius(b, 1e-4).lower_m >= R_OK:
+            count += 1
+            best = min(best, metrics.length(b))
+    return best, count
+
+
+def grid_quadratic(heading_deg: float) -> tuple[float, int, float]:
+    t = time.perf_counter()
+    xs = np.round(np.arange(-10.0, 15.0 + 1e-9, 0.1), 10)
+    ys = np.round(np.arange(5.0, 50.0 + 1e-9, 0.1), 10)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    p1 = np.column_stack([gx.ravel(), gy.ravel()])
+    p0 = np.array([-10.0, 10.0])
+    p2 = np.array([0.0, 50.0])
+    ctrl = np.stack([np.broadcast_to(p0, p1.shape), p1, np.broadcast_to(p2, p1.shape)], 1)
+    a = p1 - p0
+    b = p2 - p1
+    start = np.degrees(np.arctan2(a[:, 1], a[:, 0]))
+    end = np.degrees(np.arctan2(b[:, 1], b[:, 0]))
+    ok = ((np.abs(start - heading_deg) <= QUAD_START_TOL_DEG) & (np.abs(end - 90.0) <= 5.0)
+          & (np.hypot(*a.T) > 1e-9) & (np.hypot(*b.T) > 1e-9))
+    r = np.zeros(len(p1))
+    r[ok] = _sampled_radius(ctrl[ok])
+    best, count = _certify_best(ctrl, ok & (r >= R_OK))
+    return best, count, time.perf_counter() - t
+
+
+def grid_cubic(heading_deg: float) -> tuple[float, int, float]:
+    t = time.perf_counter()
+    th = math.radians(heading_deg)
+    p0 = np.array([-10.0, 10.0])
+    p3 = np.array([0.0, 50.0])
+    t0 = np.array([math.cos(th), math.sin(th)])
+    tg = np.array([0.0, 1.0])
+    ls = np.arange(1.0, 51.0)
+    l1, l2 = np.meshgrid(ls, ls, indexing="ij")
+    l1, l2 = l1.ravel(), l2.ravel()
+    ctrl = np.stack([np.broadcast_to(p0, (l1.size, 2)), p0 + l1[:, None] * t0,
+                     p3 - l2[:, None] * tg, np.broadcast_to(p3, (l1.size, 2))], 1)
+    r = _sampled_radius(ctrl)
+    best, count = _certify_best(ctrl, r >= R_OK)
+    return best, count, time.perf_counter() - t
+
+
+def _fmt(v: float, f: str = ".2f") -> str:
+    return format(v, f) if math.isfinite(v) else "-"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one timed run per case, 0° and 30°")
+    args = ap.parse_args()
+    repeats = 1 if args.quick else 3
+    headings = (0, 30) if args.quick else HEADINGS
+    print(f"{'model':9} {'cont':4} {'hdg':>3} {'status':12} {'length':>7} {'bound':>7} "
+          f"{'ratio':>7} {'cert R':>7} {'t_med s':>7} {'grid':>8} {'grid t s':>8} "
+          f"{'t ratio':>7} check")
+    clear_cache()
+    for model, cont in CASES:
+        settings = PlanSettings(model=model, continuity=cont)
+        for h in headings:
+            task = PlanTask.paper(h, heading_tolerance_deg=5.0 if model == "quadratic" else 0.0)
+            plan(task, settings)  # warm the problem cache: building is not planning
+            times: list[float] = []
+            res: PlanResult | None = None
+            for _ in range(repeats):
+                t = time.perf_counter()
+                res = plan(task, settings)
+                times.append(time.perf_counter() - t)
+            assert res is not None
+            med = statistics.median(times)
+            grid_s = check = ""
+            gl = gt = math.nan
+            if cont == "g1" and model in ("quadratic", "cubic"):
+                gl, count, gt = (grid_quadratic if model == "quadratic" else grid_cubic)(h)
+                ok = gl >= res.length_m - 1e-6 if res.success else count == 0
+                check = ("ok" if ok else "GRID BETTER") + f" ({count} feasible on grid)"
+                grid_s = _fmt(gl)
+            print(f"{model:9} {cont:4} {h:>3} {res.status:12} {_fmt(res.length_m):>7} "
+                  f"{_fmt(res.lower_bound_length_m):>7} {_fmt(res.length_ratio, '.4f'):>7} "
+                  f"{_fmt(res.min_radius_m, '.3f'):>7} {med:>7.3f} {grid_s:>8} "
+                  f"{_fmt(gt, '.2f'):>8} {_fmt(gt / med if gt == gt else math.nan, '.1f'):>7} "
+                  f"{check}")
+
+
+if __name__ == "__main__":
+    main()

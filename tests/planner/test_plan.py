@@ -1,0 +1,125 @@
+"""plan(): verified success and clear failure on the paper scenario; error paths."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from planner import metrics
+from planner.curves import BSpline, PiecewiseBezier
+from planner.plan import PlanError, PlanResult, plan
+from planner.settings import PlanSettings, PlanTask
+
+DUBINS = {0: 49.10, 10: 46.29, 20: 44.23, 30: 42.83}
+SMOOTH = {0: 50.15, 10: 47.07, 20: 44.77, 30: 43.18}
+R_OK = 15.0 * (1 - 1e-4)  # certified lower bound, within the certificate's own gap
+JSON_KEYS = {"status", "success", "model", "continuity", "length_m", "min_radius_m",
+             "start_heading_deg", "end_heading_deg", "lower_bound_length_m", "length_ratio",
+             "solve_time_s", "iterations", "segments"}
+
+
+def _check_success(r: PlanResult, heading: int) -> None:
+    assert r.success, r.reason
+    assert r.min_radius_m >= R_OK
+    assert metrics.certified_min_radius(r.curve, 1e-4).lower_m >= R_OK  # recheck, independent
+    assert r.start_heading_deg == pytest.approx(heading, abs=1e-6)
+    assert r.end_heading_deg == pytest.approx(90.0, abs=1e-6)
+    assert r.length_m >= r.lower_bound_length_m
+    assert r.lower_bound_length_m == pytest.approx(DUBINS[heading], abs=5e-3)
+
+
+@pytest.mark.parametrize("heading", [0, 30])
+def test_hybrid_g1_within_half_a_percent_of_dubins(heading: int) -> None:
+    r = plan(PlanTask.paper(heading), PlanSettings(model="hybrid", continuity="g1"))
+    _check_success(r, heading)
+    assert r.length_m <= 1.005 * r.lower_bound_length_m
+    assert isinstance(r.curve, PiecewiseBezier)
+    assert [s.degree for s in r.curve.segments] == [3, 2, 3]
+
+
+@pytest.mark.parametrize("heading", [0, 30])
+def test_hybrid_g2_near_the_smooth_optimum(heading: int) -> None:
+    settings = PlanSettings(model="hybrid", continuity="g2")
+    r = plan(PlanTask.paper(heading), settings)
+    _check_success(r, heading)
+    assert r.length_m <= 1.005 * SMOOTH[heading]
+    assert r.max_sharpness_per_m2 <= settings.sharpness_per_m2 * (1 + 2e-3)
+    assert np.max(metrics.joint_curvature_jumps(r.curve)) < 1e-8
+    s = r.sample(0.5)
+    assert s["curvature"][0] == pytest.approx(0.0, abs=1e-8)
+    assert s["curvature"][-1] == pytest.approx(0.0, abs=1e-8)
+    assert s["s"][-1] == pytest.approx(r.length_m, rel=1e-6)
+
+
+def test_quadratic_is_infeasible_with_a_reason() -> None:
+    r = plan(PlanTask.paper(0), PlanSettings(model="quadratic", continuity="g1"))
+    assert not r.success and r.status == "infeasible"
+    assert "heading and radius constraints cannot both hold" in r.reason
+    assert "4.57 m" in r.reason
+    with pytest.raises(PlanError, match="infeasible"):
+        r.raise_for_status()
+
+
+def test_cubic_at_zero_degrees_reports_its_best_radius() -> None:
+    r = plan(PlanTask.paper(0), PlanSettings(model="cubic", continuity="g1"))
+    assert r.status == "infeasible"
+    # the paper's Table 2 best is 9.78 m (scheme 8): the optimiser finds about the same
+    assert "largest radius it certifies" in r.reason
+
+
+def test_cubic_and_bspline_succeed_at_thirty_degrees() -> None:
+    for model in ("cubic", "bspline"):
+        r = plan(PlanTask.paper(30), PlanSettings(model=model, continuity="g1"))
+        _check_success(r, 30)
+    assert isinstance(r.curve, BSpline)
+
+
+def test_json_has_the_issue_keys() -> None:
+    r = plan(PlanTask.paper(30), PlanSettings(model="bspline", continuity="g1"))
+    d = json.loads(json.dumps(r.to_json_dict()))
+    assert JSON_KEYS <= set(d)
+    seg = d["segments"][0]
+    assert seg["kind"] == "bspline" and seg["degree"] == 3 and "knots" in seg
+    assert len(seg["control_points"]) == 5
+
+
+def test_bad_tasks_return_a_status_not_a_raise() -> None:
+    same = PlanTask.from_degrees((0, 0), 0, (0, 0), 90)
+    r = plan(same, PlanSettings(model="cubic", continuity="g1"))
+    assert r.status == "invalid_task" and "coincides" in r.reason
+    tight = PlanTask.from_degrees((-10, 10), 0, (0, 50), 90, start_curvature=0.2)
+    r = plan(tight, PlanSettings(model="hybrid", continuity="g2"))
+    assert r.status == "invalid_task" and "tighter than R_min" in r.reason
+    away = PlanTask.from_degrees((-10, 10), 180, (0, 50), 90)
+    r = plan(away, PlanSettings(model="quadratic", continuity="g1"))
+    assert r.status == "infeasible" and "contradict" in r.reason
+    huge = PlanTask.paper(0, min_radius_m=200.0)
+    r = plan(huge, PlanSettings(model="cubic", continuity="g1", starts=1))
+    assert r.reason  # a loop may exist (Dubins LRL): then it must be certified
+    if r.success:
+        assert r.min_radius_m >= 200.0 * (1 - 1e-4)
+        assert r.length_m >= r.lower_bound_length_m
+
+
+def test_bad_settings_raise_with_allowed_values() -> None:
+    with pytest.raises(ValueError, match="allowed: quadratic, cubic, bspline, hybrid"):
+        PlanSettings(model="spline")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="allowed: g1, g2"):
+        PlanSettings(continuity="c1")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="unknown weights"):
+        PlanSettings(weights={"lenght": 1.0})  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="starts must be an integer >= 1"):
+        PlanSettings(starts=0)
+    with pytest.raises(ValueError, match="min_radius_m must be > 0"):
+        PlanTask.paper(0, min_radius_m=-1)
+    with pytest.raises(ValueError, match="must be finite"):
+        PlanTask.from_degrees((math.nan, 0), 0, (1, 1), 0)
+
+
+def test_deterministic() -> None:
+    s = PlanSettings(model="hybrid", continuity="g1", starts=3, seed=7)
+    a = plan(PlanTask.paper(10), s)
+    b = plan(PlanTask.paper(10), s)
+    assert a.length_m == b.length_m
+    assert a.to_json_dict()["segments"] == b.to_json_dict()["segments"]
