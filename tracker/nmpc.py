@@ -236,12 +236,17 @@ class NmpcTracker:
             grad = ca.mtimes(J.T, r)
             A = ca.jacobian(g, w)
             self._qp_data = ca.Function("qp_data", [w, p], [H, grad, A, g])
-            qp_opts = self._qp_options(opts)
-            self._qp = ca.conic("rti_qp", self.settings.qp_solver,
-                                {"h": H.sparsity(), "a": A.sparsity()}, qp_opts)
+            qp_opts = self._qp_options(self.settings.qp_solver, opts)
+            sparsity = {"h": H.sparsity(), "a": A.sparsity()}
+            self._qp = ca.conic("rti_qp", self.settings.qp_solver, sparsity, qp_opts)
+            # qrqp (active set) can stall on degenerate active sets; such a QP is retried
+            # with OSQP (ADMM, slower but robust) rather than failing the step.
+            self._qp_retry = (ca.conic("rti_qp_retry", "osqp", sparsity,
+                                       self._qp_options("osqp", {}))
+                              if self.settings.qp_solver != "osqp" else None)
 
-    def _qp_options(self, user: dict[str, Any]) -> dict[str, Any]:
-        name = self.settings.qp_solver
+    @staticmethod
+    def _qp_options(name: str, user: dict[str, Any]) -> dict[str, Any]:
         base: dict[str, Any]
         if name == "qrqp":
             base = {"print_iter": False, "print_header": False, "print_info": False,
@@ -410,13 +415,20 @@ class NmpcTracker:
     def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
              iterations: int) -> tuple[np.ndarray, bool, str, int]:
         status = "not run"
+        name = self.settings.qp_solver
         for it in range(1, iterations + 1):
             H, grad, A, g = self._qp_data(w, p)
             g = np.asarray(g).reshape(-1)
-            sol = self._qp(h=H, g=grad, a=A, lba=self._lbg - g, uba=self._ubg - g,
-                           lbx=lbx - w, ubx=ubx - w)
+            qp_args = {"h": H, "g": grad, "a": A, "lba": self._lbg - g, "uba": self._ubg - g,
+                       "lbx": lbx - w, "ubx": ubx - w}
+            sol = self._qp(**qp_args)
             stats = self._qp.stats()
-            status = str(stats.get("return_status", "unknown"))
+            status = f"{name}: {stats.get('return_status', 'unknown')}"
+            if not stats.get("success", False) and self._qp_retry is not None:
+                sol = self._qp_retry(**qp_args)
+                retry = self._qp_retry.stats()
+                status += f"; osqp: {retry.get('return_status', 'unknown')}"
+                stats = retry
             if not stats.get("success", False):
                 return w, False, status, it
             dw = np.asarray(sol["x"]).reshape(-1)

@@ -1,0 +1,156 @@
+"""The whole manoeuvre, failures injected, determinism, status handling."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from tests.tracker.conftest import start_state, straight_path
+from tracker.closed_loop import TrackingError, run
+from tracker.nmpc import NmpcTracker
+from tracker.paths import clothoid_path
+from tracker.reference import Reference, Slot
+from tracker.settings import TrackerSettings
+from vehicle.params import VehicleParams
+from vehicle.simulate import Noise, Plant
+
+
+def _assert_stops_between_phases(result: Any, params: VehicleParams) -> None:
+    for name in ("forward", "straighten"):
+        i = result.phase_end[name]
+        assert abs(result.inputs[i - 1, 0]) <= 0.01  # at rest when the phase ends
+    dv = np.diff(np.concatenate([[0.0], result.inputs[:, 0]]))
+    assert np.max(np.abs(dv)) <= params.max_accel_mps2 * 0.1 + 1e-6
+
+
+def test_paper_scenario_is_parked_with_ipopt(params: VehicleParams,
+                                            ipopt_tracker: NmpcTracker) -> None:
+    # Start heading 30°, the shortest of the paper's cases; slot entrance (0, 0) facing +y.
+    path = clothoid_path(start=(-10.0, 10.0, 30.0))
+    ref = Reference(path, Slot(0.0, 0.0, 90.0, 3.6, 16.0), params, ipopt_tracker.settings)
+    result = run(ref, ipopt_tracker, Plant(params, start_state(path)))
+    result.raise_for_status()
+    assert result.success and result.parked and result.status == "parked"
+    assert list(result.phase_end) == ["forward", "straighten", "reverse"]
+    assert list(dict.fromkeys(result.phase)) == ["forward", "straighten", "reverse"]
+    m = result.metrics
+    # The issue's targets.
+    assert m.forward_max_cross_track_m <= 0.10
+    assert m.forward_end_position_error_m <= 0.05
+    assert abs(m.forward_end_heading_error_deg) <= 0.2
+    assert abs(m.final_lateral_error_m) <= 0.05
+    assert abs(m.final_heading_error_deg) <= 0.3
+    assert abs(m.final_stop_error_m) <= 0.05
+    assert m.max_hitch_deg < params.max_hitch_deg
+    assert m.min_wall_clearance_m > 0.0
+    assert m.fallbacks == 0
+    _assert_stops_between_phases(result, params)
+    # Per-step records line up.
+    n = len(result.t) - 1
+    assert result.state.shape == (n + 1, 5) and result.inputs.shape == (n, 2)
+    assert result.step_status.shape == result.iterations.shape == result.solve_time_s.shape
+    assert result.envelope is not None and result.envelope.area > 0
+
+
+def test_short_manoeuvre_is_parked_with_rti(params: VehicleParams,
+                                            rti_tracker: NmpcTracker) -> None:
+    # A straight 12 m approach, slightly skewed, and a shallow slot keep this quick.
+    slot = Slot(0.0, 0.0, 90.0, 3.6, 6.0)
+    path = straight_path(0.3, 20.0, 92.0, 12.0)
+    settings = TrackerSettings(solver="rti", straighten_max_distance_m=6.0)
+    ref = Reference(path, slot, params, settings)
+    result = run(ref, rti_tracker, Plant(params, start_state(path)))
+    assert result.status == "parked", result.reason
+    m = result.metrics
+    assert abs(m.final_lateral_error_m) <= 0.05 and abs(m.final_heading_error_deg) <= 0.3
+    assert abs(m.final_stop_error_m) <= 0.05
+    assert np.all(result.iterations[1:] >= 1)
+
+
+def _forward_only(params: VehicleParams, tracker: NmpcTracker, **plant_kw: Any) -> Any:
+    path = straight_path(0.0, 0.0, 0.0, 12.0)
+    ref = Reference(path, Slot(x_m=30.0, y_m=0.0, heading_deg=0.0), params, tracker.settings)
+    return run(ref, tracker, Plant(params, start_state(path, 0.1), **plant_kw),
+               phases=("forward",), envelope=False)
+
+
+def test_injected_failures_fall_back_and_are_counted(params: VehicleParams,
+                                                     ipopt_tracker: NmpcTracker,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    real = ipopt_tracker._solve
+    calls = {"n": 0}
+    fail_at = {20, 21, 22, 40}
+
+    def flaky(*args: Any, **kwargs: Any) -> Any:
+        calls["n"] += 1
+        if calls["n"] in fail_at:
+            raise RuntimeError("injected")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ipopt_tracker, "_solve", flaky)
+    result = _forward_only(params, ipopt_tracker)
+    assert result.metrics.fallbacks == 4
+    failed = np.flatnonzero(result.fallback)
+    assert failed.tolist() == [19, 20, 21, 39]
+    assert all(s == "exception: injected" for s in result.step_status[failed])
+    # The fallback applied the previous plan's next inputs: the truck kept moving smoothly.
+    assert np.all(np.abs(np.diff(result.inputs[15:45, 0])) <= 0.05 + 1e-9)
+    assert abs(result.state[-1, 1]) < 0.02  # and still tracked the line
+
+
+def test_too_many_failures_stop_the_truck(params: VehicleParams, ipopt_tracker: NmpcTracker,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    real = ipopt_tracker._solve
+    calls = {"n": 0}
+
+    def dies(*args: Any, **kwargs: Any) -> Any:
+        calls["n"] += 1
+        if calls["n"] >= 30:  # at speed by then
+            return args[0], False, "Infeasible_Problem_Detected", 7
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ipopt_tracker, "_solve", dies)
+    result = _forward_only(params, ipopt_tracker)
+    assert result.status == "stopped_after_failures"
+    assert not result.success and not result.parked
+    assert "5 consecutive solver failures" in result.reason
+    assert "Infeasible_Problem_Detected" in result.reason
+    assert result.phase[-1] == "braking"
+    assert abs(result.inputs[-1, 0]) <= 0.01  # brought to rest
+    assert result.metrics.fallbacks == 4  # the fifth failure triggers the stop
+    with pytest.raises(TrackingError, match=r"tracking stopped_after_failures: 5 consecutive"):
+        result.raise_for_status()
+
+
+def test_timeout_has_a_clear_status(params: VehicleParams) -> None:
+    tracker = NmpcTracker(params, TrackerSettings(horizon=10, max_time_s=2.0))
+    result = _forward_only(params, tracker)
+    assert result.status == "timeout"
+    assert "max_time_s=2.0" in result.reason
+    assert result.t[-1] == pytest.approx(2.0)
+
+
+def test_noise_is_seeded_and_runs_are_deterministic(params: VehicleParams,
+                                                    ipopt_tracker: NmpcTracker) -> None:
+    noise = Noise(position_m=0.02, heading_deg=0.2)
+    a = _forward_only(params, ipopt_tracker, noise=noise, seed=3)
+    b = _forward_only(params, ipopt_tracker, noise=noise, seed=3)
+    c = _forward_only(params, ipopt_tracker, noise=noise, seed=4)
+    np.testing.assert_array_equal(a.state, b.state)
+    np.testing.assert_array_equal(a.measured, b.measured)
+    assert not np.array_equal(a.measured, c.measured)
+    # The controller saw the noise, the truth stayed close to the line.
+    assert np.max(np.abs(a.measured[:, 1] - a.state[:, 1])) > 0.02
+    assert a.metrics.forward_max_cross_track_m < 0.12
+
+
+def test_bad_phase_names_are_rejected(params: VehicleParams,
+                                      ipopt_tracker: NmpcTracker) -> None:
+    path = straight_path(0.0, 0.0, 0.0, 5.0)
+    ref = Reference(path, Slot(), params)
+    with pytest.raises(ValueError, match=r"phases must be drawn from 'forward'"):
+        run(ref, ipopt_tracker, Plant(params, start_state(path)), phases=("park",))
+    assert math.isfinite(ref.stop_station)
