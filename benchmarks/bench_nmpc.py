@@ -4,8 +4,9 @@ do-mpc is what a user would otherwise pick; it runs in its default configuration
 collocation on finite elements, Radau, degree 2, IPOPT with MUMPS). Every controller drives
 the same plant (the shared CVODES simulator) along the same reference in closed loop, so the
 step times are measured on the problems each controller actually meets, and the tracking
-errors can be compared at the same time. Controllers run one after the other in one process;
-the ratios, not the absolute times, are the result (other load on the machine slows all).
+errors can be compared at the same time. The controllers run in lockstep (one step each, in
+turn), so load on the machine slows all alike; the ratios, not the absolute times, are the
+result.
 
     .venv/bin/python benchmarks/bench_nmpc.py                # forward leg, start heading 0°
     .venv/bin/python benchmarks/bench_nmpc.py --phase reverse
@@ -151,21 +152,29 @@ def _semipark_step(tracker: NmpcTracker, phase: str) -> StepFn:
     return step
 
 
-def _closed_loop(step: StepFn, phase_ref: PhaseReference,
-                 plant: Plant, N: int, dt: float, extra_s: float = 2.0) -> dict[str, Any]:
-    times, states = [], [plant.state.copy()]
-    tau, v_prev = 0.0, 0.0
+def _closed_loops(steps: dict[str, StepFn], phase_ref: PhaseReference,
+                  plants: dict[str, Plant], N: int, dt: float,
+                  extra_s: float = 2.0) -> dict[str, dict[str, Any]]:
+    """All controllers in lockstep, each on its own plant: load on the machine that comes and
+    goes hits every controller alike, so the ratios stay meaningful."""
+    out: dict[str, dict[str, Any]] = {
+        name: {"times": [], "states": [plants[name].state.copy()], "v": 0.0} for name in steps}
+    tau = 0.0
     while tau < phase_ref.duration + extra_s:
         window = phase_ref.window(tau, N, dt)
-        x_meas = plant.measure()
-        t0 = time.perf_counter()
-        u = step(x_meas, window, v_prev)
-        times.append(time.perf_counter() - t0)
-        plant.step(u, dt)
-        states.append(plant.state.copy())
-        v_prev = float(u[0])
+        for name, step in steps.items():
+            rec, plant = out[name], plants[name]
+            x_meas = plant.measure()
+            t0 = time.perf_counter()
+            u = step(x_meas, window, rec["v"])
+            rec["times"].append(time.perf_counter() - t0)
+            plant.step(u, dt)
+            rec["states"].append(plant.state.copy())
+            rec["v"] = float(u[0])
         tau += dt
-    return {"times": np.array(times), "states": np.array(states)}
+    for rec in out.values():
+        rec["times"], rec["states"] = np.array(rec["times"]), np.array(rec["states"])
+    return out
 
 
 def _errors(phase: str, states: np.ndarray, reference: Reference) -> dict[str, float]:
@@ -199,15 +208,13 @@ def compare(heading_deg: float, phase: str) -> None:
         th = g["heading"] + math.radians(1.0)
         x0 = np.array([g["x"] + 0.05, g["y"] + 10.0, th, th, 0.0])
     phase_ref = reference.phase(phase, x0)
-    results: dict[str, dict[str, Any]] = {}
-    for name in ("semipark-ipopt", "semipark-rti", "do-mpc"):
-        plant = Plant(params, x0)
-        if name == "do-mpc":
-            step = _do_mpc_step(DoMpcTracker(params, settings, phase))
-        else:
-            step = _semipark_step(NmpcTracker(params, _bench_settings(name.split("-")[1])), phase)
-        results[name] = _closed_loop(step, phase_ref, plant, settings.horizon, settings.dt_s)
-        results[name].update(_errors(phase, results[name]["states"], reference))
+    steps = {name: _semipark_step(NmpcTracker(params, _bench_settings(solver)), phase)
+             for name, solver in (("semipark-ipopt", "ipopt"), ("semipark-rti", "rti"))}
+    steps["do-mpc"] = _do_mpc_step(DoMpcTracker(params, settings, phase))
+    plants = {name: Plant(params, x0) for name in steps}
+    results = _closed_loops(steps, phase_ref, plants, settings.horizon, settings.dt_s)
+    for rec in results.values():
+        rec.update(_errors(phase, rec["states"], reference))
     base = float(np.median(results["do-mpc"]["times"]))
     print(f"phase {phase}, start heading {heading_deg:g}°, horizon {settings.horizon} × "
           f"{settings.dt_s} s, {len(results['do-mpc']['times'])} steps")
