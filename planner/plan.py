@@ -325,6 +325,11 @@ def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
                      f"{1.0 / abs(task.start_curvature):.2f} m) is tighter than R_min = "
                      f"{r_min:g} m, so no curvature-continuous path can start there.", t0)
 
+    if settings.model == "quadratic" and g2:  # structural: no NLP needed to know it
+        return _fail(task, settings, "infeasible", _quadratic_geometry(task) or (
+            "A quadratic Bezier's curvature never vanishes unless it is a straight line, so "
+            "the g2 end curvature 0 cannot be met."), t0)
+
     bound = dubins_lower_bound(task.start_xy, task.start_heading_rad, task.goal_xy,
                                task.goal_heading_rad, task.heading_tolerance_rad, r_min)
     lower = bound.total_length

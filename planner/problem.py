@@ -596,6 +596,10 @@ class PlanningProblem:
             leg = total / n / 5.0
             for name in ("a0", "c0", "a1", "c1"):
                 x[v[name]] = leg
+            # the reference may end off the goal heading (the tolerance's best): follow it
+            end_dev = math.remainder(sample(total)[2] - task.goal_heading_rad, 2 * math.pi)
+            tol = task.heading_tolerance_rad
+            x[v["phi"]] = float(np.clip(end_dev, -tol, tol))
             return x
         d = total
         if "a" in v:
