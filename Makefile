@@ -15,8 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/semipark check paper-perpendicular > /dev/null
-	$(BIN)/semipark simulate paper-perpendicular --out $(OUT)
+	$(BIN)/semipark track paper-perpendicular --out $(OUT) --gif
 
 test: lint typecheck pytest
 
