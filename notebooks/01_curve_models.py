@@ -30,12 +30,11 @@
 # planner optimises for each model (`scenarios.pipeline.plan_scenario`, what `semipark track`
 # plans).
 #
-# Everything runs top to bottom without interaction. With the environment variable `CI` set
-# the optimised part plans only the fast combinations.
+# Everything runs top to bottom without interaction, in well under a minute (the G2 hybrid
+# takes the longest to plan, several seconds).
 
 # %%
 import io
-import os
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -47,8 +46,6 @@ from planner.paper import GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M, START, reproduce
 from scenarios import load
 from scenarios.figures import draw_limit, draw_slot, plane_axes
 from scenarios.pipeline import plan_scenario
-
-FAST = bool(os.environ.get("CI"))
 
 
 def show(fig):
@@ -70,7 +67,8 @@ def fmt(value, digits=2):
     """A table cell: numbers rounded, missing values as a dash."""
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "—"
-    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+    text = f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+    return text.replace("|", "\\|")  # a reason may hold |dκ/ds|
 
 
 def table(header, rows):
@@ -215,8 +213,6 @@ show(fig)
 # %%
 OVERRIDES: list[str] = []  # e.g. ["start.heading_deg=20", "planner.min_radius_m=16"]
 COMBINATIONS = [(m, c) for m in ("quadratic", "cubic", "bspline", "hybrid") for c in ("g1", "g2")]
-if FAST:  # the slow G2 hybrid is exercised by notebook 02 and the tests
-    COMBINATIONS = [mc for mc in COMBINATIONS if mc != ("hybrid", "g2")]
 
 optimised = {}
 for model, continuity in COMBINATIONS:

@@ -69,17 +69,17 @@ def show(fig):
 # %% [markdown]
 # ## Settings
 #
-# `DEFAULTS` are the values of the headless run and the sliders' starting positions. The G2
-# hybrid (the scenario's own default) is the smooth one a truck can follow without stopping
-# to steer, but it takes tens of seconds to plan; in CI the notebook uses `g1`, which plans in
-# a fraction of a second.
+# `DEFAULTS` are the values of the headless run and the sliders' starting positions: the
+# scenario's own planner settings, the G2 hybrid, the smooth path a truck can follow without
+# stopping to steer (several seconds to plan; `g1` plans in a fraction of a second). With
+# `CI` set the closing sweep is three `g1` points.
 
 # %%
 SCENARIO = "paper-perpendicular"
 EXTRA_OVERRIDES: list[str] = []  # any dotted key, e.g. ["start.heading_deg=20"]
 DEFAULTS = {
     "model": "hybrid",
-    "continuity": "g1" if FAST else "g2",
+    "continuity": "g2",
     "length": 1.0,
     "heading": 10.0,
     "smoothness": 1.0,

@@ -51,7 +51,8 @@ def test_notebook_parses_as_py_percent_without_outputs(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_is_thin_portable_and_headless(path):
     text = path.read_text(encoding="utf-8")
-    assert 'os.environ.get("CI")' in text, "a fast mode for CI"
+    if path.name != "01_curve_models.py":  # the others sweep or run studies: small ones in CI
+        assert 'os.environ.get("CI")' in text, "a fast mode for CI"
     assert "sys.path" not in text
     assert "plt.show(" not in text, "figures are displayed explicitly (headless-safe)"
     assert not re.search(r"[\"'](/work|/home|/Users|/tmp|[A-Za-z]:\\\\)", text), "no machine paths"
