@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import time
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -194,8 +196,8 @@ def _errors(phase: str, states: np.ndarray, reference: Reference) -> dict[str, f
             "end_head_deg": math.degrees(end[3] - reference.slot.heading_rad)}
 
 
-def compare(heading_deg: float, phase: str) -> None:
-    """One closed-loop phase per controller; print step times, ratios and errors."""
+def compare(heading_deg: float, phase: str) -> dict[str, Any]:
+    """One closed-loop phase per controller; print step times, ratios and errors; return them."""
     params = VehicleParams()
     path = clothoid_path(start=(-10.0, 10.0, heading_deg))
     settings = _bench_settings("ipopt")
@@ -220,11 +222,18 @@ def compare(heading_deg: float, phase: str) -> None:
           f"{settings.dt_s} s, {len(results['do-mpc']['times'])} steps")
     print(f"{'controller':16s} {'median ms':>9s} {'p99 ms':>8s} {'max ms':>8s} {'speed-up':>8s} "
           f"{'max err m':>9s} {'rms err m':>9s} {'end pos m':>9s} {'end head°':>9s}")
+    summary: dict[str, Any] = {"phase": phase, "heading_deg": heading_deg,
+                               "steps": len(results["do-mpc"]["times"]), "controllers": {}}
     for name, r in results.items():
         t = r["times"] * 1e3
         print(f"{name:16s} {np.median(t):9.2f} {np.percentile(t, 99):8.2f} {t.max():8.2f} "
               f"{base * 1e3 / np.median(t):8.1f} {r['max_err_m']:9.4f} {r['rms_err_m']:9.4f} "
               f"{r['end_pos_m']:9.4f} {r['end_head_deg']:9.3f}")
+        summary["controllers"][name] = {
+            "median_ms": float(np.median(t)), "p99_ms": float(np.percentile(t, 99)),
+            "max_ms": float(t.max()), "speedup_vs_do_mpc": float(base * 1e3 / np.median(t)),
+            "max_err_m": r["max_err_m"], "rms_err_m": r["rms_err_m"]}
+    return summary
 
 
 def sweep(solvers: tuple[str, ...]) -> None:
@@ -267,11 +276,14 @@ def main() -> None:
     parser.add_argument("--phase", choices=("forward", "reverse"), default="forward")
     parser.add_argument("--sweep", action="store_true", help="full-manoeuvre table instead")
     parser.add_argument("--solvers", default="ipopt,rti", help="for --sweep")
+    parser.add_argument("--json", type=Path, default=None, help="write the comparison as JSON")
     args = parser.parse_args()
     if args.sweep:
         sweep(tuple(args.solvers.split(",")))
     else:
-        compare(args.heading, args.phase)
+        summary = compare(args.heading, args.phase)
+        if args.json:
+            args.json.write_text(json.dumps(summary, indent=2) + "\n")
 
 
 if __name__ == "__main__":
