@@ -81,12 +81,15 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 def _print_track(outcome: CaseOutcome) -> None:
     p = outcome.plan
-    print(f"plan   {p.model}/{p.continuity}: {p.status}; length {p.length_m:.2f} m "
-          f"(Dubins bound {p.lower_bound_length_m:.2f} m, ratio {p.length_ratio:.4f}), "
-          f"certified R_min {p.min_radius_m:.2f} m, {outcome.plan_time_s:.2f} s")
+    if p.success:
+        print(f"plan     {p.model}/{p.continuity}: {p.status}; length {p.length_m:.2f} m "
+              f"(Dubins bound {p.lower_bound_length_m:.2f} m, ratio {p.length_ratio:.4f}), "
+              f"certified R_min {p.min_radius_m:.2f} m, {outcome.plan_time_s:.2f} s")
+    else:
+        print(f"plan     {p.model}/{p.continuity}: {p.status} after {outcome.plan_time_s:.2f} s")
     tr = outcome.tracking
     if tr is None:
-        print(f"track  not run: {outcome.reason}")
+        print(f"track    not run: {outcome.reason}")
         return
     m = tr.metrics
     print(f"forward  cross-track max {m.forward_max_cross_track_m:.3f} m, RMS "

@@ -135,6 +135,11 @@ def _format_validation(label: str, error: ValidationError) -> str:
     return lines[0] + more + ("\n" + "\n".join(lines[1:]) if len(lines) > 1 else "")
 
 
+def parse_value(text: str) -> Any:
+    """A value written on the command line, read as YAML (``1e-9`` is a number)."""
+    return yaml.load(text, Loader=_StrictLoader)
+
+
 def _apply_override(label: str, data: dict[str, Any], assignment: str) -> None:
     key, sep, raw = assignment.partition("=")
     key = key.strip()
@@ -142,7 +147,7 @@ def _apply_override(label: str, data: dict[str, Any], assignment: str) -> None:
         raise InputError(f"--set {assignment!r}: expected KEY=VALUE with a dotted key, "
                          f"e.g. start.heading_deg=17")
     try:
-        value = yaml.load(raw, Loader=_StrictLoader)
+        value = parse_value(raw)
     except yaml.YAMLError:
         raise InputError(f"--set {assignment!r}: the value is not valid YAML") from None
     path = key.split(".")

@@ -24,7 +24,7 @@ from typing import Any
 import yaml
 
 from scenarios.errors import InputError
-from scenarios.loader import load
+from scenarios.loader import load, parse_value
 
 CaseFunction = Callable[[str, tuple[str, ...]], dict[str, Any]]
 RESULTS = "results.jsonl"
@@ -80,7 +80,10 @@ def parse_vary(spec: str) -> Variation:
     for item in raw.split(","):
         if not item.strip():
             raise InputError(f"--vary {spec}: empty value in {raw!r}")
-        values.append(yaml.safe_load(item))
+        try:
+            values.append(parse_value(item))
+        except yaml.YAMLError:
+            raise InputError(f"--vary {spec}: {item!r} is not a valid YAML value") from None
     return Variation(key, tuple(values))
 
 
@@ -120,7 +123,7 @@ def build_cases(source: str, base: Sequence[str], variations: Sequence[Variation
     for index, varied in enumerate(expand(variations)):
         overrides = (*base, *varied)
         load(source, overrides)  # raises InputError naming the key
-        values = [yaml.safe_load(o.partition("=")[2]) for o in varied]
+        values = [parse_value(o.partition("=")[2]) for o in varied]
         cases.append(Case(index, case_id(overrides), overrides,
                           dict(zip(keys, values, strict=True))))
     return cases
