@@ -88,7 +88,7 @@ DEFAULTS = {
 INTERACTIVE = widgets is not None and not FAST
 
 # The closing sweep: the smoothness weight over these values, the other settings as DEFAULTS.
-SWEEP_VALUES = [0.0, 100.0, 1e4] if FAST else [0.0, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6]
+SWEEP_VALUES = [0.0, 100.0, 1e4] if FAST else [0.0, 1.0, 10.0, 100.0, 1e3, 1e4]
 SWEEP_CONTINUITIES = ["g1"] if FAST else ["g1", "g2"]
 
 

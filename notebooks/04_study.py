@@ -32,6 +32,7 @@
 # %%
 import io
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -160,3 +161,13 @@ ax.set_xlabel("Dubins lower bound [m]")
 ax.set_ylabel("planned length [m]")
 ax.grid(True, alpha=0.3)
 show(fig)
+
+# %% [markdown]
+# The scratch folder holds the demonstration study (if one ran) and the plots; it is kept for
+# you to look at, except in CI.
+
+# %%
+if FAST:
+    shutil.rmtree(scratch, ignore_errors=True)
+else:
+    print(f"demonstration study and plots: {scratch}")
