@@ -103,10 +103,18 @@ def _curvature_polys(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
     Also returns their *magnitudes*: the same computation on absolute values, which bounds
     the floating-point rounding error of each coefficient (running error analysis).
+
+    The analysis starts at the hodograph ``n·(P[i+1] - P[i])``: IEEE subtraction and scaling
+    are correctly rounded, ``fl(a - b) = (a - b)(1 + δ)`` with ``|δ| <= eps/2``, so each
+    hodograph coefficient is within ``eps·|h|`` of the exact one — an error relative to the
+    *difference*, not to the coordinates. (Bounding it by ``|P[i+1]| + |P[i]|`` instead is
+    also rigorous but inflates the margin by ``(coordinates / piece size)^k``: for a 1 m piece
+    50 m from the origin the certified ``|dκ/ds|`` came out tens of times too large.) The
+    control points themselves are exact: they *define* the certified curve.
     """
     n = pts.shape[0] - 1
     h1 = _hodograph(pts)
-    h1m = n * (np.abs(pts[1:]) + np.abs(pts[:-1])) if n >= 1 else np.zeros((1, 2))
+    h1m = np.abs(h1) if n >= 1 else np.zeros((1, 2))
     if h1.shape[0] > 1:
         h2 = _hodograph(h1)
         h2m = (n - 1) * (h1m[1:] + h1m[:-1])

@@ -273,3 +273,58 @@ def test_certificate_on_clamped_bspline_from_control_points() -> None:
     knots = np.array([0, 0, 0, 0, 1 / 3, 2 / 3, 1, 1, 1, 1])
     s = BSpline(ctrl, knots)
     _check_radius_certificate(s, s.to_bezier().n_segments, in_property=False)
+
+
+# --------------------------------------------------------------------------- rounding margins
+
+
+def _exact_polys(pts: np.ndarray) -> tuple[list, list]:
+    """N and D Bernstein coefficients in exact rational arithmetic (the reference)."""
+    from fractions import Fraction
+    from math import comb
+
+    p = [[Fraction(float(v)) for v in row] for row in pts]
+    n = len(p) - 1
+    h1 = [[n * (p[i + 1][d] - p[i][d]) for d in range(2)] for i in range(n)]
+    h2 = [[(n - 1) * (h1[i + 1][d] - h1[i][d]) for d in range(2)] for i in range(n - 1)]
+
+    def prod(a: list, b: list) -> list:
+        m, k = len(a) - 1, len(b) - 1
+        out = [Fraction(0)] * (m + k + 1)
+        for i in range(m + 1):
+            for j in range(k + 1):
+                out[i + j] += comb(m, i) * comb(k, j) * a[i] * b[j]
+        return [c / comb(m + k, q) for q, c in enumerate(out)]
+
+    col = lambda h, d: [r[d] for r in h]  # noqa: E731
+    num = [a - b for a, b in zip(prod(col(h1, 0), col(h2, 1)), prod(col(h1, 1), col(h2, 0)),
+                                 strict=True)]
+    den = [a + b for a, b in zip(prod(col(h1, 0), col(h1, 0)), prod(col(h1, 1), col(h1, 1)),
+                                 strict=True)]
+    return num, den
+
+
+@SETTINGS
+@given(st.lists(st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5)), min_size=6, max_size=6),
+       st.floats(-60.0, 60.0), st.floats(-60.0, 60.0))
+def test_rounding_margin_bounds_the_true_error_far_from_the_origin(
+    offsets: list, ox: float, oy: float
+) -> None:
+    # short pieces far from the origin: the case where the margin is relative to the hodograph
+    from planner.metrics import _ROUNDING, _curvature_polys
+
+    pts = np.array(offsets, dtype=float) + np.array([ox, oy])
+    num, den, num_m, den_m = _curvature_polys(pts)
+    ex_num, ex_den = _exact_polys(pts)
+    err_num = max(abs(float(a - type(a)(float(b)))) for a, b in zip(ex_num, num, strict=True))
+    err_den = max(abs(float(a - type(a)(float(b)))) for a, b in zip(ex_den, den, strict=True))
+    assert err_num <= _ROUNDING * num_m.max()
+    assert err_den <= _ROUNDING * den_m.max()
+
+
+def test_short_piece_far_away_certifies_as_tightly_as_at_the_origin() -> None:
+    q = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.002], [0.3, 0.006], [0.4, 0.012], [0.5, 0.02]])
+    near = certified_max_curvature_rate(Bezier(q))
+    far = certified_max_curvature_rate(Bezier(q + np.array([-10.0, 50.0])))
+    assert far.upper_per_m2 <= near.upper_per_m2 * (1 + 2e-3)
+    assert far.upper_per_m2 >= max_curvature_rate(Bezier(q + np.array([-10.0, 50.0])))
