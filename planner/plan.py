@@ -31,6 +31,7 @@ from planner.curves import BSpline, PiecewiseBezier
 from planner.dubins import DubinsPath, dubins_candidates, dubins_lower_bound
 from planner.problem import PlanningProblem, SolveOutcome, get_problem
 from planner.settings import PlanSettings, PlanTask
+from planner.smooth_ocp import OcpSolution, get_smooth_ocp, quintic_chain
 
 __all__ = ["PlanError", "PlanResult", "plan"]
 
@@ -301,6 +302,85 @@ def _fail(task: PlanTask, settings: PlanSettings, status: str, reason: str, t0: 
     )
 
 
+_OCP_Z_MARGIN = 2e-4
+"""The smooth OCP bounds κ·R_min by ``1 - _OCP_Z_MARGIN``: room for the quintic fit's error."""
+_OCP_U_MARGIN = 1e-3
+"""... and (dκ/ds)/σ_max by ``1 - _OCP_U_MARGIN``."""
+_OCP_ROUNDS = 3
+
+
+def _ocp_solve(task: PlanTask, settings: PlanSettings, path: DubinsPath, sigma: float,
+               lower: float) -> tuple[OcpSolution, int]:
+    """Solve the smooth OCP from a Dubins seed; on failure retry by sharpness homotopy."""
+    ocp = get_smooth_ocp(max_iter=settings.max_iter, solver_options=settings.solver_options)
+    sample, total = _smoothed_reference(path, task.start_curvature, sigma)
+    w0 = ocp.initial_guess(sample, total, task, sigma)
+    z_max, u_max = 1.0 - _OCP_Z_MARGIN, 1.0 - _OCP_U_MARGIN
+    sol = ocp.solve(w0, task, settings.weights, sigma, z_max, u_max, lower * (1 - 1e-9))
+    iterations = sol.iterations
+    if not sol.solver_success:
+        w = w0
+        for factor in (4.0, 1.0):  # homotopy from a loose sharpness bound
+            sol = ocp.solve(w, task, settings.weights, factor * sigma, z_max, u_max,
+                            lower * (1 - 1e-9))
+            iterations += sol.iterations
+            w = sol.x
+    return sol, iterations
+
+
+def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPath],
+                    lower: float, t0: float) -> tuple[PlanResult | None, OcpSolution | None, int]:
+    """The default planner: smooth OCP from each Dubins seed, quintic chain, certificate.
+
+    Returns the result when a chain was certified, else ``None`` with the best OCP solution
+    (the fallback NLP's seed) and the iterations spent.
+    """
+    sigma = settings.sharpness_per_m2
+    r_min = task.min_radius_m
+    ocp = get_smooth_ocp(max_iter=settings.max_iter, solver_options=settings.solver_options)
+    iterations = 0
+    sols: list[OcpSolution] = []
+    for path in paths[: settings.starts]:
+        sol, it = _ocp_solve(task, settings, path, sigma, lower)
+        iterations += it
+        if sol.solver_success:
+            sols.append(sol)
+    sols.sort(key=lambda o: o.objective)
+    for sol in sols[:2]:
+        z_max, u_max = 1.0 - _OCP_Z_MARGIN, 1.0 - _OCP_U_MARGIN
+        cur = sol
+        for round_ in range(_OCP_ROUNDS):
+            curve = quintic_chain(cur, task, sigma, max_span=24 >> round_)
+            check = _verify(curve, task, "g2", sigma, lower)
+            if not check.failed:
+                status = "solved" if cur.return_status == "Solve_Succeeded" else "acceptable"
+                return PlanResult(
+                    success=True, status=status, return_status=cur.return_status,
+                    reason=_success_reason(settings, check, lower, r_min),
+                    model=settings.model, continuity=settings.continuity,
+                    iterations=iterations, solve_time_s=time.perf_counter() - t0,
+                    curve=curve, length_m=check.length, min_radius_m=check.radius,
+                    start_heading_deg=check.start_deg, end_heading_deg=check.end_deg,
+                    lower_bound_length_m=lower, length_ratio=check.length / lower,
+                    max_sharpness_per_m2=check.rate, violations=dict(check.violations),
+                    dubins_word=paths[0].word,
+                ), sols[0], iterations
+            if set(check.failed) - {"curvature", "sharpness"}:
+                break
+            # widen the fit's margins: tighten the OCP's bounds by the certified shortfall
+            if "curvature" in check.failed and check.radius > 0:
+                z_max *= min(check.radius / r_min, 1.0) * (1.0 - _OCP_Z_MARGIN)
+            if "sharpness" in check.failed and math.isfinite(check.rate):
+                u_max *= min(sigma / check.rate, 1.0) * (1.0 - _OCP_U_MARGIN)
+            nxt = ocp.solve(cur.x, task, settings.weights, sigma, z_max, u_max,
+                            lower * (1 - 1e-9))
+            iterations += nxt.iterations
+            if not nxt.solver_success:
+                break
+            cur = nxt
+    return None, (sols[0] if sols else None), iterations
+
+
 def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
     """Plan the forward leg for ``task`` with ``settings``; never raises on a bad task.
 
@@ -334,6 +414,15 @@ def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
                                task.goal_heading_rad, task.heading_tolerance_rad, r_min)
     lower = bound.total_length
     word = bound.word
+    cands = dubins_candidates(task.start_xy, task.start_heading_rad, task.goal_xy,
+                              bound.end_pose()[2], r_min)
+    paths = [bound, *[c for c in cands if c.word != bound.word]]
+    ocp_seed: OcpSolution | None = None
+    ocp_iterations = 0
+    if settings.model == "hybrid" and g2:
+        done, ocp_seed, ocp_iterations = _plan_g2_hybrid(task, settings, paths, lower, t0)
+        if done is not None:
+            return done
     prob = get_problem(settings.model, settings.continuity, settings.grid_per_segment,
                        settings.max_iter, settings.solver_options)
     vfloor = prob.default_speed_floor(task)
@@ -344,16 +433,16 @@ def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
                                speed_floor=vfloor)
 
     p = params(r_nlp, sigma)
-    # seeds: Dubins (best, next word at the exact goal heading), then perturbations
-    cands = dubins_candidates(task.start_xy, task.start_heading_rad, task.goal_xy,
-                              bound.end_pose()[2], r_min)
-    paths = [bound, *[c for c in cands if c.word != bound.word][:1]]
-    seeds = [_seed(prob, task, path, sigma, p, vfloor) for path in paths][: settings.starts]
+    # seeds: Dubins (best, next word at the exact goal heading), then perturbations; the g2
+    # hybrid's fallback starts from the smooth OCP's solution when there is one
+    seeds = [_seed(prob, task, path, sigma, p, vfloor) for path in paths[:2]][: settings.starts]
+    if ocp_seed is not None:
+        seeds = [prob.rough_guess(task, ocp_seed.pose_at, ocp_seed.length_m), *seeds[:1]]
     if settings.starts > len(seeds):
         seeds += _perturbations(prob, seeds[0], settings.starts - len(seeds), settings.seed,
                                 lower, task.heading_tolerance_rad)
 
-    iterations = 0
+    iterations = ocp_iterations
     outcomes: list[tuple[SolveOutcome, np.ndarray]] = []
     for x0 in seeds:
         out = prob.solve(x0, p, task, vfloor)
