@@ -5,11 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")  # figures are files; never open a window (CI has no display)
-
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
@@ -22,9 +17,21 @@ TRAILER_COLOUR = "tab:orange"
 LIMIT_STYLE: dict[str, Any] = {"linestyle": "--", "color": "0.4", "linewidth": 1.0}
 
 
+def new_figure(nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (7.0, 5.0),
+               **subplots: Any) -> tuple[Figure, Any]:
+    """A figure and its axes, made without pyplot.
+
+    Plain :class:`~matplotlib.figure.Figure` objects render with Agg when saved, touch no
+    global backend state (safe in worker processes and headless CI) and still display inline
+    in Jupyter.
+    """
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **subplots)
+
+
 def plane_axes(title: str, figsize: tuple[float, float] = (7.0, 7.0)) -> tuple[Figure, Axes]:
     """A figure with one axes for the ground plane: equal aspect, metres on both axes."""
-    fig, ax = plt.subplots(figsize=figsize)
+    fig, ax = new_figure(figsize=figsize)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -69,8 +76,7 @@ def draw_bodies(ax: Axes, states: np.ndarray, params: VehicleParams, every: int 
 
 
 def save(fig: Figure, path: Path) -> Path:
-    """Write ``fig`` as PNG and close it."""
+    """Write ``fig`` as PNG."""
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path

@@ -18,6 +18,7 @@ from scenarios.figures import (
     draw_bodies,
     draw_limit,
     draw_slot,
+    new_figure,
     plane_axes,
     save,
 )
@@ -107,9 +108,7 @@ def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,
 
 def figure_path_profiles(path: SampledPath, min_radius_m: float) -> Figure:
     """Curvature and heading of the planned path against arc length."""
-    import matplotlib.pyplot as plt
-
-    fig, (ax_k, ax_h) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, (ax_k, ax_h) = new_figure(2, 1, figsize=(7, 6), sharex=True)
     ax_k.plot(path.s, path.curvature, color="k")
     draw_limit(ax_k, 1.0 / min_radius_m, label=f"±1/R_min (R_min = {min_radius_m:g} m)")
     draw_limit(ax_k, -1.0 / min_radius_m)
@@ -136,9 +135,7 @@ def _phase_spans(ax: Any, result: TrackResult) -> None:
 
 def figure_time_series(result: TrackResult, params: VehicleParams) -> Figure:
     """Hitch angle, steering angle and rate, and speed against time, limits dashed."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    fig, axes = new_figure(4, 1, figsize=(8, 9), sharex=True)
     t, tu = result.t, result.t[:-1]
     series = [
         (t, np.degrees(hitch_angle(result.state)), "hitch angle [deg]", params.max_hitch_deg),
@@ -166,9 +163,7 @@ def figure_time_series(result: TrackResult, params: VehicleParams) -> Figure:
 def figure_errors(result: TrackResult, path: SampledPath, scenario: Scenario,
                   params: VehicleParams) -> Figure:
     """Forward cross-track error of the tractor; lateral error of the trailer axle in reverse."""
-    import matplotlib.pyplot as plt
-
-    fig, (ax_f, ax_r) = plt.subplots(2, 1, figsize=(8, 6))
+    fig, (ax_f, ax_r) = new_figure(2, 1, figsize=(8, 6))
     fwd = np.flatnonzero(result.phase == "forward")
     if fwd.size:
         rows = np.append(fwd, fwd[-1] + 1)
@@ -238,7 +233,4 @@ def write_gif(out: Path, scenario: Scenario, params: VehicleParams, path: Sample
     anim = animation.FuncAnimation(fig, draw, frames=idx, blit=False)
     target = out / "animation.gif"
     anim.save(target, writer=animation.PillowWriter(fps=12))
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
     return target

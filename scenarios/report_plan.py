@@ -4,16 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")  # headless: figures are files, never windows
-import matplotlib.pyplot as plt
 import numpy as np
 
 from planner.curves import BSpline
 from planner.dubins import dubins_lower_bound
 from planner.plan import PlanResult
 from planner.settings import PlanSettings, PlanTask
+from scenarios.figures import LIMIT_STYLE, new_figure, plane_axes, save
 
 __all__ = ["write_plan_figures"]
 
@@ -39,7 +36,8 @@ def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
              + (f", L = {result.length_m:.2f} m, R ≥ {result.min_radius_m:.2f} m"
                 if result.curve is not None else ""))
 
-    fig, ax = plt.subplots(figsize=(6.5, 7.0))
+    fig, ax = plane_axes(title, figsize=(6.5, 7.0))
+    ax.title.set_fontsize(10)
     ax.plot(ref["x"], ref["y"], color="0.6", lw=1.0, ls="--",
             label=f"Dubins bound ({dubins.word}, {dubins.total_length:.2f} m)")
     if result.curve is not None:
@@ -54,19 +52,10 @@ def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
                     arrowprops={"arrowstyle": "->", "color": "k"})
         ax.plot([x], [y], "ks", ms=5)
         ax.text(x + 0.5, y - 1.5, name)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    path = out / "plan_path.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    written.append(path)
+    written.append(save(fig, out / "plan_path.png"))
 
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
+    fig, (a1, a2) = new_figure(2, 1, figsize=(7.0, 6.0), sharex=True)
     a1.step(ref["s"], ref["curvature"], where="post", color="0.6", lw=1.0,
             label="Dubins bound")
     a2.plot(ref["s"], np.degrees(ref["heading"]), color="0.6", lw=1.0, label="Dubins bound")
@@ -75,11 +64,10 @@ def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
         a1.plot(smp["s"], smp["curvature"], color="C0", lw=1.8, label="planned")
         a2.plot(smp["s"], np.degrees(smp["heading"]), color="C0", lw=1.8, label="planned")
     for k in (1.0 / r_min, -1.0 / r_min):
-        a1.axhline(k, color="C3", ls="--", lw=1.0,
-                   label=f"±1/R_min (R_min = {r_min:g} m)" if k > 0 else None)
+        a1.axhline(k, label=f"±1/R_min (R_min = {r_min:g} m)" if k > 0 else None, **LIMIT_STYLE)
     goal_deg = np.degrees(task.goal_heading_rad)
     tol_deg = np.degrees(task.heading_tolerance_rad)
-    a2.axhline(goal_deg, color="C3", ls="--", lw=1.0, label="goal heading")
+    a2.axhline(goal_deg, label="goal heading", **LIMIT_STYLE)
     if tol_deg > 0:
         for off in (-tol_deg, tol_deg):
             a2.axhline(goal_deg + off, color="C3", ls=":", lw=0.8)
@@ -91,9 +79,5 @@ def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
         a.legend(loc="best", fontsize=8)
-    path = out / "plan_profiles.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    written.append(path)
+    written.append(save(fig, out / "plan_profiles.png"))
     return written

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from scenarios.figures import save
+from scenarios.figures import new_figure, save
 
 METRIC_COLUMNS: tuple[tuple[str, str, str], ...] = (
     # (column, section of the record, key in it)
@@ -87,9 +87,7 @@ def markdown(table: Sequence[dict[str, Any]], keys: Sequence[str]) -> str:
 
 def plot_against(out: Path, table: Sequence[dict[str, Any]], key: str) -> Path:
     """Headline metrics against one varied key (other keys' cases as separate points)."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
+    fig, axes = new_figure(2, 3, figsize=(12, 6.5))
     xs = [row[key] for row in table]
     numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
     labels = sorted({str(x) for x in xs}) if not numeric else []
