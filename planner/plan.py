@@ -332,21 +332,21 @@ def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPa
                     lower: float, t0: float) -> tuple[PlanResult | None, OcpSolution | None, int]:
     """The default planner: smooth OCP from each Dubins seed, quintic chain, certificate.
 
-    Returns the result when a chain was certified, else ``None`` with the best OCP solution
-    (the fallback NLP's seed) and the iterations spent.
+    The first ``settings.starts`` Dubins words are solved and the best two solutions chained
+    and certified; if none passes, the remaining words are tried in order of length (a word
+    can be locally infeasible once the ramps take room: with a small σ_max the shortest
+    Dubins word often has no smooth neighbour and the answer is a loop). Returns the result
+    when a chain was certified, else ``None`` with the best OCP solution (the fallback NLP's
+    seed) and the iterations spent.
     """
     sigma = settings.sharpness_per_m2
     r_min = task.min_radius_m
     ocp = get_smooth_ocp(max_iter=settings.max_iter, solver_options=settings.solver_options)
     iterations = 0
-    sols: list[OcpSolution] = []
-    for path in paths[: settings.starts]:
-        sol, it = _ocp_solve(task, settings, path, sigma, lower)
-        iterations += it
-        if sol.solver_success:
-            sols.append(sol)
-    sols.sort(key=lambda o: o.objective)
-    for sol in sols[:2]:
+    best: OcpSolution | None = None
+
+    def certify(sol: OcpSolution) -> PlanResult | None:
+        nonlocal iterations
         z_max, u_max = 1.0 - _OCP_Z_MARGIN, 1.0 - _OCP_U_MARGIN
         cur = sol
         for round_ in range(_OCP_ROUNDS):
@@ -364,9 +364,9 @@ def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPa
                     lower_bound_length_m=lower, length_ratio=check.length / lower,
                     max_sharpness_per_m2=check.rate, violations=dict(check.violations),
                     dubins_word=paths[0].word,
-                ), sols[0], iterations
+                )
             if set(check.failed) - {"curvature", "sharpness"}:
-                break
+                return None
             # widen the fit's margins: tighten the OCP's bounds by the certified shortfall
             if "curvature" in check.failed and check.radius > 0:
                 z_max *= min(check.radius / r_min, 1.0) * (1.0 - _OCP_Z_MARGIN)
@@ -376,9 +376,32 @@ def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPa
                             lower * (1 - 1e-9))
             iterations += nxt.iterations
             if not nxt.solver_success:
-                break
+                return None
             cur = nxt
-    return None, (sols[0] if sols else None), iterations
+        return None
+
+    def solve(path: DubinsPath) -> OcpSolution | None:
+        nonlocal iterations, best
+        sol, it = _ocp_solve(task, settings, path, sigma, lower)
+        iterations += it
+        if not sol.solver_success:
+            return None
+        if best is None or sol.objective < best.objective:
+            best = sol
+        return sol
+
+    first = [s for s in (solve(p) for p in paths[: settings.starts]) if s is not None]
+    for sol in sorted(first, key=lambda o: o.objective)[:2]:
+        done = certify(sol)
+        if done is not None:
+            return done, best, iterations
+    for path in paths[settings.starts:]:
+        more = solve(path)
+        if more is not None:
+            done = certify(more)
+            if done is not None:
+                return done, best, iterations
+    return None, best, iterations
 
 
 def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:

@@ -281,6 +281,10 @@ _B3 = bernstein_matrix(3, _FIT_T)
 _B2 = bernstein_matrix(2, _FIT_T)
 
 
+_SPANS = np.array([1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40, 48, 64, 96])
+"""Candidate piece spans (OCP intervals) of the greedy chain."""
+
+
 @dataclass(frozen=True)
 class _Ends:
     """End conditions of a batch of pieces (arrays over pieces)."""
@@ -395,6 +399,8 @@ def _fit_legs(e: _Ends, kappa: np.ndarray, start: np.ndarray, span: np.ndarray,
         r_t, rate_t, kq_t = resid(trial)
         cost_t = (r_t * r_t).sum(axis=1)
         better = cost_t < cost
+        if not np.any(cost_t < cost * (1.0 - 1e-4) - 1e-24):
+            break  # converged: no piece improves any more
         legs = np.where(better[:, None], trial, legs)
         r = np.where(better[:, None], r_t, r)
         rate = np.where(better[:, None], rate_t, rate)
@@ -432,7 +438,7 @@ def quintic_chain(sol: OcpSolution, task: PlanTask, sigma: float, max_span: int 
     pieces: list[np.ndarray] = []
     a = 0
     while a < n:
-        b = np.arange(a + 1, min(a + max_span, n) + 1)
+        b = a + _SPANS[_SPANS <= min(max_span, n - a)]
         b = b[(np.abs(theta[b] - theta[a]) <= max_turn_rad) | (b == a + 1)]
         start = np.full(b.size, a)
         span = b - a

@@ -38,18 +38,70 @@ def test_hybrid_g1_within_half_a_percent_of_dubins(heading: int) -> None:
     assert [s.degree for s in r.curve.segments] == [3, 2, 3]
 
 
+def _check_g2(r: PlanResult, settings: PlanSettings, start_curvature: float = 0.0) -> None:
+    """The g2 promises, rechecked from the curve alone."""
+    assert isinstance(r.curve, PiecewiseBezier)
+    assert all(seg.degree == 5 for seg in r.curve.segments)
+    sigma = settings.sharpness_per_m2
+    assert r.max_sharpness_per_m2 <= sigma * (1 + 2e-3)
+    assert metrics.certified_max_curvature_rate(r.curve).upper_per_m2 <= sigma * (1 + 2e-3)
+    assert np.max(metrics.joint_curvature_jumps(r.curve)) < 1e-8
+    assert np.max(metrics.joint_tangent_angles(r.curve)) < 1e-6
+    s = r.sample(0.5)
+    assert s["curvature"][0] == pytest.approx(start_curvature, abs=1e-8)
+    assert s["curvature"][-1] == pytest.approx(0.0, abs=1e-8)
+    assert s["s"][-1] == pytest.approx(r.length_m, rel=1e-6)
+
+
 @pytest.mark.parametrize("heading", [0, 30])
 def test_hybrid_g2_near_the_smooth_optimum(heading: int) -> None:
     settings = PlanSettings(model="hybrid", continuity="g2")
     r = plan(PlanTask.paper(heading), settings)
     _check_success(r, heading)
+    _check_g2(r, settings)
+    assert r.status == "solved"
     assert r.length_m <= 1.005 * SMOOTH[heading]
-    assert r.max_sharpness_per_m2 <= settings.sharpness_per_m2 * (1 + 2e-3)
-    assert np.max(metrics.joint_curvature_jumps(r.curve)) < 1e-8
-    s = r.sample(0.5)
-    assert s["curvature"][0] == pytest.approx(0.0, abs=1e-8)
-    assert s["curvature"][-1] == pytest.approx(0.0, abs=1e-8)
-    assert s["s"][-1] == pytest.approx(r.length_m, rel=1e-6)
+    assert r.solve_time_s < 2.0
+
+
+def test_hybrid_g2_with_a_goal_tolerance_is_no_longer_than_the_exact_optimum() -> None:
+    # 90° ± 5°: the relaxed optimum can only be shorter (the old NLP found 50.42 m here)
+    settings = PlanSettings()
+    r = plan(PlanTask.paper(0, heading_tolerance_deg=5.0), settings)
+    assert r.success and r.status == "solved", r.reason
+    _check_g2(r, settings)
+    assert abs(r.end_heading_deg - 90.0) <= 5.0 + 1e-6
+    assert r.length_m >= r.lower_bound_length_m
+    assert r.length_m <= 1.005 * SMOOTH[0]
+    assert r.min_radius_m >= R_OK
+
+
+@pytest.mark.parametrize(("x", "y", "heading", "radius", "steer_deg", "tol"), [
+    (-15.0, 5.0, 0.0, 20.0, 5.0, 0.0),
+    (-5.0, 15.0, 30.0, 12.0, 5.0, 5.0),
+    (-5.0, 15.0, 0.0, 20.0, 0.0, 0.0),  # too close to turn in: the answer is a loop
+])
+def test_hybrid_g2_envelope_corners(x: float, y: float, heading: float, radius: float,
+                                    steer_deg: float, tol: float) -> None:
+    from vehicle.params import VehicleParams
+
+    kappa0 = math.tan(math.radians(steer_deg)) / VehicleParams().tractor_wheelbase_m
+    task = PlanTask.from_degrees((x, y), heading, (0, 50), 90, tol, kappa0, radius)
+    settings = PlanSettings()
+    r = plan(task, settings)
+    assert r.success, r.reason
+    _check_g2(r, settings, kappa0)
+    assert r.min_radius_m >= radius * (1 - 1e-4)
+    assert r.start_heading_deg == pytest.approx(heading, abs=1e-6)
+    assert r.length_m >= r.lower_bound_length_m
+
+
+def test_hybrid_g2_small_sharpness_falls_back_to_a_loop() -> None:
+    # σ_max = 0.01: the Dubins LSR has no smooth neighbour; later words are tried in turn
+    settings = PlanSettings(max_sharpness_per_m2=0.01)
+    r = plan(PlanTask.paper(0), settings)
+    assert r.success, r.reason
+    _check_g2(r, settings)
 
 
 def test_quadratic_is_infeasible_with_a_reason() -> None:
@@ -117,9 +169,10 @@ def test_bad_settings_raise_with_allowed_values() -> None:
         PlanTask.from_degrees((math.nan, 0), 0, (1, 1), 0)
 
 
-def test_deterministic() -> None:
-    s = PlanSettings(model="hybrid", continuity="g1", starts=3, seed=7)
-    a = plan(PlanTask.paper(10), s)
-    b = plan(PlanTask.paper(10), s)
-    assert a.length_m == b.length_m
+@pytest.mark.parametrize("continuity", ["g1", "g2"])
+def test_deterministic(continuity: str) -> None:
+    s = PlanSettings(model="hybrid", continuity=continuity, starts=3, seed=7)  # type: ignore[arg-type]
+    a = plan(PlanTask.paper(10, heading_tolerance_deg=5.0), s)
+    b = plan(PlanTask.paper(10, heading_tolerance_deg=5.0), s)
+    assert a.success and a.length_m == b.length_m
     assert a.to_json_dict()["segments"] == b.to_json_dict()["segments"]

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from planner import problem
+from planner import metrics, problem, smooth_ocp
 from planner.plan import plan
 from planner.problem import PlanningProblem, get_problem
 from planner.settings import PlanSettings, PlanTask, Weights
@@ -23,6 +23,47 @@ def test_problem_is_built_once_and_reused_across_tasks() -> None:
                        settings.solver_options) is get_problem(
         "cubic", "g1", settings.grid_per_segment, settings.max_iter, settings.solver_options)
     assert PlanningProblem.builds - before <= 2
+
+
+def test_g2_plan_builds_its_ocp_once_and_no_nlp() -> None:
+    problem.clear_cache()
+    smooth_ocp.clear_cache()
+    nlp_before, ocp_before = PlanningProblem.builds, smooth_ocp.SmoothOcp.builds
+    settings = PlanSettings()  # the default: hybrid, g2
+    for h, tol in ((0, 0.0), (30, 0.0), (10, 5.0)):
+        assert plan(PlanTask.paper(h, heading_tolerance_deg=tol), settings).success
+    assert smooth_ocp.SmoothOcp.builds - ocp_before == 1
+    assert PlanningProblem.builds == nlp_before  # the quintic NLP is only the fallback
+    assert smooth_ocp.get_smooth_ocp(max_iter=settings.max_iter,
+                                     solver_options=settings.solver_options) is \
+        smooth_ocp.get_smooth_ocp(max_iter=settings.max_iter,
+                                  solver_options=settings.solver_options)
+    assert smooth_ocp.SmoothOcp.builds - ocp_before == 1
+
+
+def test_smooth_ocp_solution_meets_its_bounds() -> None:
+    task = PlanTask.paper(20)
+    ocp = smooth_ocp.get_smooth_ocp()
+    sigma = PlanSettings().sharpness_per_m2
+    from planner.dubins import dubins_shortest
+
+    path = dubins_shortest(task.start_xy, task.start_heading_rad, task.goal_xy,
+                           task.goal_heading_rad, task.min_radius_m)
+    w0 = ocp.initial_guess(path.pose_at, path.total_length, task, sigma)
+    sol = ocp.solve(w0, task, Weights(), sigma, z_max=0.99, u_max=0.9)
+    assert sol.solver_success and sol.return_status == "Solve_Succeeded"
+    assert sol.iterations < 60
+    assert np.max(np.abs(sol.nodes[:, 3])) * task.min_radius_m <= 0.99 + 1e-8
+    assert np.max(np.abs(sol.sharpness)) <= 0.9 * sigma * (1 + 1e-8)
+    assert sol.nodes[-1, :2] == pytest.approx(task.goal_xy, abs=1e-8)
+    assert sol.nodes[-1, 3] == pytest.approx(0.0, abs=1e-10)
+    assert sol.length_m >= path.total_length
+    # the chain through its nodes is G2 with the task's end conditions
+    chain = smooth_ocp.quintic_chain(sol, task, sigma)
+    assert np.max(metrics.joint_curvature_jumps(chain)) < 1e-9
+    assert metrics.length(chain) == pytest.approx(sol.length_m, rel=1e-4)
+    with pytest.raises(ValueError, match="intervals must be >= 4"):
+        smooth_ocp.SmoothOcp(intervals=2)
 
 
 def test_named_groups_and_parameters() -> None:
