@@ -3,16 +3,29 @@
 Flow
 ----
 1. Sanity of the task (start curvature within 1/R_min for g2, distinct start and goal).
-2. The Dubins lower bound (over the allowed end headings) and seeds: the first start is the
-   shortest Dubins path (for g2 smoothed at the sharpness limit), fitted by the model; the
-   second the next Dubins word; the rest seeded perturbations (``settings.seed``).
-3. Each start is solved by the cached NLP (:func:`planner.problem.get_problem`); g2 starts
-   that fail are retried by homotopy from a loose sharpness bound.
-4. The best solutions are verified with :mod:`planner.metrics` only (not the NLP's grid):
+2. The Dubins lower bound (over the allowed end headings) and the Dubins words from the
+   start to the bound's end pose, shortest first: the seeds.
+3. **hybrid / g2** (the default) goes through :mod:`planner.smooth_ocp`: the arc-length
+   optimal-control problem (states x, y, θ, κ·R_min; input (dκ/ds)/σ_max; free length), built
+   once, is solved from the first ``settings.starts`` Dubins words (smoothed at the sharpness
+   limit; a failed start is retried by homotopy from a loose σ_max); the best two solutions
+   become G2 chains of Hermite quintics fitted to them, which are certified (step 5). If the
+   certificate fails on curvature or sharpness only, the OCP's bounds are tightened by the
+   certified shortfall and it is re-solved warm (then the chain's pieces are shortened). If no
+   chain passes, the remaining Dubins words are tried in order (a word may have no smooth
+   neighbour, e.g. with a small σ_max the answer is a loop), and only then the 6-quintic NLP
+   of step 4, seeded from the best OCP solution. Typical cost: 2 × ~15 ms of IPOPT, ~0.1 s of
+   fitting and ~20 ms of certificates; the OCP lands within 0.02 % of the smooth optimum, and
+   with a heading tolerance it finds the tolerance's own optimum (≤ the exact-heading one).
+4. Every other model: each start is solved by the cached NLP
+   (:func:`planner.problem.get_problem`): the shortest Dubins path fitted by the model, the
+   next word, then seeded perturbations (``settings.seed``); g2 starts that fail are retried
+   by homotopy from a loose sharpness bound.
+5. The best solutions are verified with :mod:`planner.metrics` only (not the NLP's grid):
    certified radius over the whole curve, headings, end poses, joints, end curvature and
    certified sharpness (g2), and length >= the Dubins bound. If a certificate fails, the
    grid bound is tightened by the observed shortfall and the NLP re-solved, warm-started.
-5. Infeasible outcomes are diagnosed with the same problem: the largest R the model can
+6. Infeasible outcomes are diagnosed with the same problem: the largest R the model can
    certify under the task's end conditions, and for the quadratic the geometry of its single
    free point, so the reason is a sentence, never a traceback.
 """

@@ -47,8 +47,16 @@ hybrid, g2
     exactly at every joint, the start curvature equals tan(δ0)/L0 and the end curvature is 0
     by construction, and the optimiser moves the joints to where the curvature profile bends.
     Six quintics leave enough freedom to follow each ramp and arc (lengths within 0.3 % of the
-    smooth optimum, see ``benchmarks/bench_planner.py``) at 45 variables; five lose ~0.5 % at
-    0°, seven converge more slowly for no measurable gain.
+    smooth optimum) at 45 variables; five lose ~0.5 % at 0°, seven converge more slowly for
+    no measurable gain.
+
+    This NLP is now the g2 hybrid's *fallback*. Its grid constraints are nearly active along
+    every arc and its curvature is a ratio of degree-8/12 polynomials, so IPOPT needs 100–500
+    iterations (4–30 s per plan) and often stops at a worse local optimum. :func:`planner.plan`
+    first solves the same smooth problem as an optimal-control problem in arc length
+    (:mod:`planner.smooth_ocp`: simple bounds, 10–20 iterations) and fits a chain of the same
+    G2 Hermite quintics to it, one piece per clothoid / arc / line of the solution (typically
+    10–20 pieces); this NLP runs only when no such chain can be certified.
 
 Numeric conventions: headings in rad CCW from +x; curvature positive turning left.
 """
