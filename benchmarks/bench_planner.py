@@ -15,7 +15,14 @@ A grid curve is feasible when its certified radius is >= R_min·(1 - 1e-4); the 
 no feasible grid curve is shorter than plan()'s (when plan() says infeasible: that the grid
 finds no feasible curve either), and the time ratio grid / plan.
 
-    python benchmarks/bench_planner.py [--quick]
+The default planner, hybrid g2, gets its own table: goal exactly 90° and 90° ± 5°, beside
+the smooth problem's optimum (a direct optimal-control solution: 50.15, 47.07, 44.77,
+43.18 m), with the gap, the certified radius and sharpness and the median time. With
+``--envelope N`` it also runs N deterministic random tasks over the envelope users try
+(start x ∈ [-15, -5], y ∈ [5, 15], heading 0–30°, R_min 12–20 m, start steer 0–5°, every
+third with a ±5° goal tolerance) and reports the success rate and times.
+
+    python benchmarks/bench_planner.py [--quick] [--envelope N] [--g2-only]
 """
 
 from __future__ import annotations
@@ -112,29 +119,95 @@ def _fmt(v: float, f: str = ".2f") -> str:
     return format(v, f) if math.isfinite(v) else "-"
 
 
+SMOOTH_OPTIMUM = {0: 50.15, 10: 47.07, 20: 44.77, 30: 43.18}
+"""The smooth (g2) problem's optimum at goal heading exactly 90° (issue 3)."""
+
+
+def _timed(task: PlanTask, settings: PlanSettings, repeats: int) -> tuple[PlanResult, float]:
+    plan(task, settings)  # warm the problem cache: building is not planning
+    times: list[float] = []
+    res: PlanResult | None = None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        res = plan(task, settings)
+        times.append(time.perf_counter() - t)
+    assert res is not None
+    return res, statistics.median(times)
+
+
+def g2_table(headings: tuple[int, ...], repeats: int) -> None:
+    """hybrid/g2 at exact and ±5° goal headings against the smooth optimum."""
+    settings = PlanSettings()  # the default: hybrid, g2
+    sigma = settings.sharpness_per_m2
+    print(f"\nhybrid g2 (default), sigma_max = {sigma:.5f} 1/m^2")
+    print(f"{'hdg':>3} {'tol':>3} {'status':8} {'length':>7} {'smooth':>7} {'gap %':>6} "
+          f"{'end':>6} {'cert R':>7} {'cert sig':>8} {'pieces':>6} {'iters':>5} {'t_med s':>7} "
+          "check")
+    for tol in (0.0, 5.0):
+        for h in headings:
+            res, med = _timed(PlanTask.paper(h, heading_tolerance_deg=tol), settings, repeats)
+            ref = SMOOTH_OPTIMUM[h]
+            gap = 100.0 * (res.length_m / ref - 1.0)
+            ok = (res.success and res.min_radius_m >= R_OK
+                  and res.max_sharpness_per_m2 <= sigma * (1 + 2e-3)
+                  and res.length_m >= res.lower_bound_length_m and gap <= 0.5)
+            pieces = len(res.curve.to_bezier().segments) if res.curve is not None else 0
+            print(f"{h:>3} {tol:>3.0f} {res.status:8} {_fmt(res.length_m, '.3f'):>7} {ref:>7.2f} "
+                  f"{_fmt(gap, '+.3f'):>6} {_fmt(res.end_heading_deg):>6} "
+                  f"{_fmt(res.min_radius_m, '.3f'):>7} {_fmt(res.max_sharpness_per_m2, '.5f'):>8} "
+                  f"{pieces:>6} {res.iterations:>5} {med:>7.3f} {'ok' if ok else 'MISS'}")
+
+
+def envelope(n: int, seed: int = 2024) -> None:
+    """Success rate of the default planner over ``n`` deterministic random tasks."""
+    from vehicle.params import VehicleParams
+
+    wheelbase = VehicleParams().tractor_wheelbase_m
+    rng = np.random.default_rng(seed)
+    settings = PlanSettings()
+    ok, times, statuses = 0, [], []
+    print(f"\nenvelope: {n} tasks (seed {seed}), hybrid g2")
+    for i in range(n):
+        x, y = rng.uniform(-15, -5), rng.uniform(5, 15)
+        h, r, steer = rng.uniform(0, 30), rng.uniform(12, 20), rng.uniform(0, 5)
+        tol = 5.0 if i % 3 == 0 else 0.0
+        task = PlanTask.from_degrees((x, y), h, (0.0, 50.0), 90.0, tol,
+                                     math.tan(math.radians(steer)) / wheelbase, r)
+        t = time.perf_counter()
+        res = plan(task, settings)
+        times.append(time.perf_counter() - t)
+        statuses.append(res.status)
+        good = (res.success and res.min_radius_m >= r * (1 - 1e-4)
+                and res.max_sharpness_per_m2 <= settings.sharpness_per_m2 * (1 + 2e-3)
+                and res.length_m >= res.lower_bound_length_m)
+        ok += good
+        if not good:
+            print(f"  FAIL x={x:.2f} y={y:.2f} hdg={h:.2f} R={r:.2f} steer={steer:.2f} "
+                  f"tol={tol:g}: {res.status}: {res.reason}")
+    counts = {s: statuses.count(s) for s in sorted(set(statuses))}
+    print(f"  success {ok}/{n} ({100.0 * ok / n:.1f} %), statuses {counts}, time median "
+          f"{statistics.median(times):.3f} s, max {max(times):.3f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one timed run per case, 0° and 30°")
+    ap.add_argument("--envelope", type=int, default=0, metavar="N",
+                    help="also N random envelope tasks for hybrid g2 (e.g. 30)")
+    ap.add_argument("--g2-only", action="store_true", help="only the hybrid g2 tables")
     args = ap.parse_args()
     repeats = 1 if args.quick else 3
     headings = (0, 30) if args.quick else HEADINGS
-    print(f"{'model':9} {'cont':4} {'hdg':>3} {'status':12} {'length':>7} {'bound':>7} "
-          f"{'ratio':>7} {'cert R':>7} {'t_med s':>7} {'grid':>8} {'grid t s':>8} "
-          f"{'t ratio':>7} check")
     clear_cache()
-    for model, cont in CASES:
+    if not args.g2_only:
+        print(f"{'model':9} {'cont':4} {'hdg':>3} {'status':12} {'length':>7} {'bound':>7} "
+              f"{'ratio':>7} {'cert R':>7} {'t_med s':>7} {'grid':>8} {'grid t s':>8} "
+              f"{'t ratio':>7} check")
+    for model, cont in CASES if not args.g2_only else ():
         settings = PlanSettings(model=model, continuity=cont)
         for h in headings:
             task = PlanTask.paper(h, heading_tolerance_deg=5.0 if model == "quadratic" else 0.0)
-            plan(task, settings)  # warm the problem cache: building is not planning
-            times: list[float] = []
-            res: PlanResult | None = None
-            for _ in range(repeats):
-                t = time.perf_counter()
-                res = plan(task, settings)
-                times.append(time.perf_counter() - t)
-            assert res is not None
-            med = statistics.median(times)
+            res, med = _timed(task, settings, repeats)
             grid_s = check = ""
             gl = gt = math.nan
             if cont == "g1" and model in ("quadratic", "cubic"):
@@ -147,6 +220,9 @@ def main() -> None:
                   f"{_fmt(res.min_radius_m, '.3f'):>7} {med:>7.3f} {grid_s:>8} "
                   f"{_fmt(gt, '.2f'):>8} {_fmt(gt / med if gt == gt else math.nan, '.1f'):>7} "
                   f"{check}")
+    g2_table(headings, repeats if args.quick else 5)
+    if args.envelope:
+        envelope(args.envelope)
 
 
 if __name__ == "__main__":

@@ -329,13 +329,15 @@ def _ocp_solve(task: PlanTask, settings: PlanSettings, path: DubinsPath, sigma: 
     sample, total = _smoothed_reference(path, task.start_curvature, sigma)
     w0 = ocp.initial_guess(sample, total, task, sigma)
     z_max, u_max = 1.0 - _OCP_Z_MARGIN, 1.0 - _OCP_U_MARGIN
-    sol = ocp.solve(w0, task, settings.weights, sigma, z_max, u_max, lower * (1 - 1e-9))
+    sol = ocp.solve(w0, task, settings.weights, sigma, z_max, u_max, lower * (1 - 1e-6))
     iterations = sol.iterations
-    if not sol.solver_success:
+    # a loose sharpness bound helps IPOPT converge, not a word that has no smooth neighbour
+    # (near a discontinuity of the Dubins distance even σ_max × 10 stays infeasible)
+    if not sol.solver_success and "Infeasible" not in sol.return_status:
         w = w0
         for factor in (4.0, 1.0):  # homotopy from a loose sharpness bound
             sol = ocp.solve(w, task, settings.weights, factor * sigma, z_max, u_max,
-                            lower * (1 - 1e-9))
+                            lower * (1 - 1e-6))
             iterations += sol.iterations
             w = sol.x
     return sol, iterations
@@ -386,7 +388,7 @@ def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPa
             if "sharpness" in check.failed and math.isfinite(check.rate):
                 u_max *= min(sigma / check.rate, 1.0) * (1.0 - _OCP_U_MARGIN)
             nxt = ocp.solve(cur.x, task, settings.weights, sigma, z_max, u_max,
-                            lower * (1 - 1e-9))
+                            lower * (1 - 1e-6))
             iterations += nxt.iterations
             if not nxt.solver_success:
                 return None

@@ -201,11 +201,13 @@ class SmoothOcp:
         """One IPOPT run from ``w0``.
 
         ``z_max`` / ``u_max`` bound κ·R_min and (dκ/ds)/σ_max (both <= 1: the margins the
-        curve fit needs); the goal heading branch follows ``w0``'s end heading.
+        curve fit needs); the goal heading branch follows ``w0``'s end heading. ``min_length``
+        bounds L from below (a valid lower bound such as the Dubins length keeps IPOPT's early
+        iterates from collapsing the path).
         """
         n = self.intervals
         r = task.min_radius_m
-        nodes0, _, total0 = self._unpack(np.asarray(w0, dtype=float))
+        nodes0, _, _ = self._unpack(np.asarray(w0, dtype=float))
         thg = self.goal_branch(task, float(nodes0[-1, 2]))
         tol = task.heading_tolerance_rad
         inf = math.inf
@@ -219,7 +221,6 @@ class SmoothOcp:
         lbx = np.concatenate([lbn.ravel(), np.full(n, -u_max), [max(min_length, 1e-3 * chord)]])
         ubx = np.concatenate([ubn.ravel(), np.full(n, u_max), [inf]])
         w0 = np.clip(np.asarray(w0, dtype=float), lbx, ubx)
-        w0[-1] = max(w0[-1], total0 if total0 > lbx[-1] else lbx[-1])
         p = np.zeros(len(OCP_PARAMETER_NAMES))
         p[_Q["radius"]] = r
         p[_Q["sigma"]] = sigma
