@@ -378,14 +378,19 @@ class NmpcTracker:
             success = False
             self._failures += 1
             # Apply the previous plan, shifted by one more step per failure in a row; keep it
-            # as the warm start. Without a plan (first step) hold still.
+            # as the warm start. A plan holding NaN/inf is no plan: drop it (and the
+            # multipliers), so the next step starts cold instead of failing on it forever.
+            # Without a plan, brake at the acceleration limit with the wheels held.
+            if self._w is not None and not np.all(np.isfinite(self._w)):
+                self._w, self._lam, self._phase = None, None, None
             if self._w is not None and phase == self._phase:
                 self._w = self._shifted(self._w)
                 w = self._w
                 u = w[self._iu[0]].copy()
             else:
                 w = guess
-                u = np.zeros(NU)
+                v = float(v_prev) if math.isfinite(v_prev) else 0.0
+                u = np.array([math.copysign(max(0.0, abs(v) - self.accel * self.dt), v), 0.0])
             fallback = True
         return StepResult(u=u, success=success, status=status, iterations=iters,
                           solve_time_s=elapsed, fallback=fallback,
