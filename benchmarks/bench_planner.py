@@ -28,9 +28,11 @@ third with a ±5° goal tolerance) and reports the success rate and times.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -135,7 +137,16 @@ def _timed(task: PlanTask, settings: PlanSettings, repeats: int) -> tuple[PlanRe
     return res, statistics.median(times)
 
 
-def g2_table(headings: tuple[int, ...], repeats: int) -> None:
+def _row(model: str, cont: str, heading: float, tol: float, res: PlanResult, med: float,
+         grid_ratio: float | None = None) -> dict[str, object]:
+    finite = res.length_m == res.length_m
+    return {"model": model, "continuity": cont, "heading_deg": heading, "tolerance_deg": tol,
+            "status": res.status, "length_m": res.length_m if finite else None,
+            "length_ratio": res.length_ratio if finite else None, "time_median_s": med,
+            "grid_time_ratio": grid_ratio}
+
+
+def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]:
     """hybrid/g2 at exact and ±5° goal headings against the smooth optimum."""
     settings = PlanSettings()  # the default: hybrid, g2
     sigma = settings.sharpness_per_m2
@@ -143,9 +154,11 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> None:
     print(f"{'hdg':>3} {'tol':>3} {'status':8} {'length':>7} {'smooth':>7} {'gap %':>6} "
           f"{'end':>6} {'cert R':>7} {'cert sig':>8} {'pieces':>6} {'iters':>5} {'t_med s':>7} "
           "check")
+    rows = []
     for tol in (0.0, 5.0):
         for h in headings:
             res, med = _timed(PlanTask.paper(h, heading_tolerance_deg=tol), settings, repeats)
+            rows.append(_row("hybrid", "g2", h, tol, res, med))
             ref = SMOOTH_OPTIMUM[h]
             gap = 100.0 * (res.length_m / ref - 1.0)
             ok = (res.success and res.min_radius_m >= R_OK
@@ -156,6 +169,7 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> None:
                   f"{_fmt(gap, '+.3f'):>6} {_fmt(res.end_heading_deg):>6} "
                   f"{_fmt(res.min_radius_m, '.3f'):>7} {_fmt(res.max_sharpness_per_m2, '.5f'):>8} "
                   f"{pieces:>6} {res.iterations:>5} {med:>7.3f} {'ok' if ok else 'MISS'}")
+    return rows
 
 
 def envelope(n: int, seed: int = 2024) -> None:
@@ -195,7 +209,9 @@ def main() -> None:
     ap.add_argument("--envelope", type=int, default=0, metavar="N",
                     help="also N random envelope tasks for hybrid g2 (e.g. 30)")
     ap.add_argument("--g2-only", action="store_true", help="only the hybrid g2 tables")
+    ap.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
     args = ap.parse_args()
+    rows: list[dict[str, object]] = []
     repeats = 1 if args.quick else 3
     headings = (0, 30) if args.quick else HEADINGS
     clear_cache()
@@ -208,6 +224,7 @@ def main() -> None:
         for h in headings:
             task = PlanTask.paper(h, heading_tolerance_deg=5.0 if model == "quadratic" else 0.0)
             res, med = _timed(task, settings, repeats)
+            tol = 5.0 if model == "quadratic" else 0.0
             grid_s = check = ""
             gl = gt = math.nan
             if cont == "g1" and model in ("quadratic", "cubic"):
@@ -220,9 +237,12 @@ def main() -> None:
                   f"{_fmt(res.min_radius_m, '.3f'):>7} {med:>7.3f} {grid_s:>8} "
                   f"{_fmt(gt, '.2f'):>8} {_fmt(gt / med if gt == gt else math.nan, '.1f'):>7} "
                   f"{check}")
-    g2_table(headings, repeats if args.quick else 5)
+            rows.append(_row(model, cont, h, tol, res, med, gt / med if gt == gt else None))
+    rows += g2_table(headings, repeats if args.quick else 5)
     if args.envelope:
         envelope(args.envelope)
+    if args.json:
+        args.json.write_text(json.dumps({"cases": rows}, indent=2) + "\n")
 
 
 if __name__ == "__main__":
