@@ -128,10 +128,10 @@ def test_every_model_returns_a_known_status_and_honest_successes(model, x, y, he
     check_result(task, settings, plan(task, settings))
 
 
-@scaled(2)
-@given(xs, ys, headings, radii)
-def test_hybrid_g2_plans_pass_independent_checks(x, y, heading, r_min):
-    task = _task(x, y, heading, r_min, 5.0)
+@scaled(15)
+@given(xs, ys, headings, radii, tolerances)
+def test_hybrid_g2_plans_pass_independent_checks(x, y, heading, r_min, tol):
+    task = _task(x, y, heading, r_min, tol)
     check_result(task, G2, plan(task, G2))
 
 
@@ -166,14 +166,15 @@ def _turns(res: PlanResult) -> float:
     return float(np.degrees(h[-1] - h[0]))
 
 
-_BASE: dict[tuple[float, ...], PlanResult] = {}
+_BASE: dict[tuple[object, ...], PlanResult] = {}
 
 
-def _base(x: float, y: float, heading: float, r_min: float) -> tuple[PlanTask, PlanResult]:
+def _base(x: float, y: float, heading: float, r_min: float,
+          settings: PlanSettings = G1) -> tuple[PlanTask, PlanResult]:
     task = _task(x, y, heading, r_min)
-    key = (x, y, heading, r_min)
+    key = (x, y, heading, r_min, settings.continuity)
     if key not in _BASE:
-        _BASE[key] = plan(task, G1)
+        _BASE[key] = plan(task, settings)
     return task, _BASE[key]
 
 
@@ -189,10 +190,22 @@ def _base(x: float, y: float, heading: float, r_min: float) -> tuple[PlanTask, P
 @example(-15.0, 5.0, 30.0, 12.0, 0.0, 1.0, 1.0, False)
 @example(-15.0, 5.0, 30.0, 12.0, 0.0, 0.0, 1.0, False)
 def test_rigid_motion_gives_the_same_plan(x, y, heading, r_min, angle, dx, dy, mirror):
-    task, base = _base(x, y, heading, r_min)
+    check_rigid_motion(G1, x, y, heading, r_min, angle, dx, dy, mirror)
+
+
+@scaled(6)
+@given(xs, ys, headings, radii, st.floats(-180.0, 180.0), st.floats(-1000.0, 1000.0),
+       st.floats(-1000.0, 1000.0), st.booleans())
+def test_rigid_motion_gives_the_same_g2_plan(x, y, heading, r_min, angle, dx, dy, mirror):
+    check_rigid_motion(G2, x, y, heading, r_min, angle, dx, dy, mirror)
+
+
+def check_rigid_motion(settings: PlanSettings, x: float, y: float, heading: float,
+                       r_min: float, angle: float, dx: float, dy: float, mirror: bool) -> None:
+    task, base = _base(x, y, heading, r_min, settings)
     moved = transformed(task, angle, dx, dy, mirror)
-    res = plan(moved, G1)
-    check_result(moved, G1, res)
+    res = plan(moved, settings)
+    check_result(moved, settings, res)
     # what the model cannot do here it cannot do anywhere else either
     assert res.success == base.success, (base.reason, res.reason)
     if not base.success:
