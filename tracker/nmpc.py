@@ -72,6 +72,17 @@ _CASADI_NLPSOL_KEYS = frozenset({
     "bound_consistency", "warn_initial_bounds"})
 """solver_options keys passed to CasADi's nlpsol as they are; all others are IPOPT options."""
 _OK_IPOPT = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_QP_FEAS_TOL = 1e-6
+"""Largest violation of its own (linearised) constraints an RTI QP step may have."""
+
+
+def _qp_violation(sol: dict[str, Any], qp: dict[str, Any]) -> float:
+    """Worst violation of the QP's bounds and linear constraints by its solution."""
+    dw = np.asarray(sol["x"]).reshape(-1)
+    adw = np.asarray(ca.mtimes(qp["a"], ca.DM(dw))).reshape(-1)
+    parts = [qp["lbx"] - dw, dw - qp["ubx"], qp["lba"] - adw, adw - qp["uba"]]
+    worst = float(np.max(np.concatenate([[0.0], *parts])))  # NaN propagates
+    return worst if math.isfinite(worst) else math.inf
 
 
 @dataclass(frozen=True)
@@ -429,12 +440,23 @@ class NmpcTracker:
             sol = self._qp(**qp_args)
             stats = self._qp.stats()
             status = f"{name}: {stats.get('return_status', 'unknown')}"
-            if not stats.get("success", False) and self._qp_retry is not None:
+            ok = bool(stats.get("success", False))
+            if ok:
+                # qrqp can report success on a step that breaks the QP's own constraints
+                # (seen: |v_0 - v_prev| three times the acceleration bound): check them.
+                gap = _qp_violation(sol, qp_args)
+                if gap > _QP_FEAS_TOL:
+                    ok = False
+                    status += f" (constraints violated by {gap:.3g})"
+            if not ok and self._qp_retry is not None:
                 sol = self._qp_retry(**qp_args)
                 retry = self._qp_retry.stats()
                 status += f"; osqp: {retry.get('return_status', 'unknown')}"
-                stats = retry
-            if not stats.get("success", False):
+                ok = bool(retry.get("success", False))
+                if ok and (gap := _qp_violation(sol, qp_args)) > _QP_FEAS_TOL:
+                    ok = False
+                    status += f" (constraints violated by {gap:.3g})"
+            if not ok:
                 return w, False, status, it
             dw = np.asarray(sol["x"]).reshape(-1)
             w = w + dw
