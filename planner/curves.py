@@ -111,6 +111,10 @@ class Bezier:
             return f"Bezier(degree={self.degree}, symbolic)"
         return f"Bezier({np.array2string(self.control_points, precision=4)})"
 
+    def translated(self, offset: Any) -> Bezier:
+        """The same curve moved by ``offset`` (x, y): Bezier curves are affine invariant."""
+        return Bezier(np.asarray(self.control_points, dtype=float) + np.asarray(offset, float))
+
     @property
     def is_symbolic(self) -> bool:
         """True when the control points are CasADi symbols."""
@@ -219,6 +223,10 @@ class PiecewiseBezier:
     def __repr__(self) -> str:
         degs = ", ".join(str(s.degree) for s in self.segments)
         return f"PiecewiseBezier(degrees=[{degs}])"
+
+    def translated(self, offset: Any) -> PiecewiseBezier:
+        """The same curve moved by ``offset`` (x, y)."""
+        return PiecewiseBezier([seg.translated(offset) for seg in self.segments])
 
     def __len__(self) -> int:
         return len(self.segments)
@@ -366,6 +374,11 @@ class BSpline:
 
     def __repr__(self) -> str:
         return f"BSpline(n_ctrl={self.n_control_points}, degree={self.degree})"
+
+    def translated(self, offset: Any) -> BSpline:
+        """The same curve moved by ``offset`` (x, y): B-splines are affine invariant."""
+        return BSpline(np.asarray(self.control_points, dtype=float) + np.asarray(offset, float),
+                       self.knots, self.degree)
 
     @property
     def n_control_points(self) -> int:

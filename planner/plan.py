@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -422,6 +422,10 @@ def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPa
 def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
     """Plan the forward leg for ``task`` with ``settings``; never raises on a bad task.
 
+    The problem is solved in a frame whose origin is the start (map or UTM coordinates would
+    otherwise scale the NLP badly: curvature terms are differences of numbers ~1e6 apart),
+    then the curve is moved back and certified again where it will be driven.
+
     Returns
     -------
     PlanResult
@@ -429,6 +433,39 @@ def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
         ``reason`` say why (call :meth:`PlanResult.raise_for_status` to turn it into an error).
     """
     settings = settings or PlanSettings()
+    t0 = time.perf_counter()
+    offset = np.array(task.start_xy)
+    if not offset.any():
+        return _plan_at_origin(task, settings)
+    local = replace(task, start_xy=(0.0, 0.0),
+                    goal_xy=(task.goal_xy[0] - offset[0], task.goal_xy[1] - offset[1]))
+    res = _plan_at_origin(local, settings)
+    if res.curve is None:
+        return replace(res, solve_time_s=time.perf_counter() - t0)
+    curve = res.curve.translated(offset)
+    check = _verify(curve, task, settings.continuity, settings.sharpness_per_m2,
+                    res.lower_bound_length_m)
+    status, success, reason = res.status, res.success, res.reason
+    if success and check.failed:
+        worst = ", ".join(f"{k} ({check.violations[k]:.3g})" for k in check.failed)
+        status, success = "verification_failed", False
+        reason = f"The plan failed its check once moved back to the task's frame: {worst}."
+    return replace(res, success=success, status=status, reason=reason, curve=curve,
+                   solve_time_s=time.perf_counter() - t0, length_m=check.length,
+                   min_radius_m=check.radius, start_heading_deg=check.start_deg,
+                   end_heading_deg=check.end_deg,
+                   length_ratio=check.length / res.lower_bound_length_m,
+                   max_sharpness_per_m2=check.rate if settings.continuity == "g2"
+                   else res.max_sharpness_per_m2,
+                   violations=dict(check.violations))
+
+
+_ITERATION_LIMITS = ("Maximum_Iterations_Exceeded", "Maximum_CpuTime_Exceeded",
+                     "Maximum_WallTime_Exceeded")
+
+
+def _plan_at_origin(task: PlanTask, settings: PlanSettings) -> PlanResult:
+    """:func:`plan` for a task in any frame (best conditioned with the start at the origin)."""
     t0 = time.perf_counter()
     g2 = settings.continuity == "g2"
     sigma = settings.sharpness_per_m2
@@ -546,8 +583,15 @@ def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
 
     statuses = sorted({o[0].return_status for o in outcomes})
     infeasible = any("Infeasible" in s for s in statuses)
-    reason = _diagnose(prob, task, settings, seeds[0], vfloor, sigma)
     best = min(outcomes, key=lambda o: o[0].objective)[0]
+    if not infeasible and set(statuses) & set(_ITERATION_LIMITS):
+        # a limit stopped IPOPT: that says nothing about feasibility, so do not guess one
+        return _fail(task, settings, "solver_failed",
+                     f"IPOPT stopped at its limit before converging from every start "
+                     f"({', '.join(statuses)}; planner.max_iter = {settings.max_iter}); raise "
+                     f"the limit to let it finish.", t0, lower, best.return_status, iterations,
+                     word)
+    reason = _diagnose(prob, task, settings, seeds[0], vfloor, sigma)
     return _fail(task, settings, "infeasible" if infeasible or reason else "solver_failed",
                  reason or f"IPOPT failed from every start ({', '.join(statuses)}).", t0,
                  lower, best.return_status, iterations, word)

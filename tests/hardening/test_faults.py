@@ -67,12 +67,6 @@ def test_planner_iteration_limit_is_never_a_silent_success(continuity):
         res.raise_for_status()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "planner bug: an IPOPT iteration limit is reported as status 'infeasible' with the reason "
-    "'found no curve meeting the end poses and headings even with a relaxed radius bound' — "
-    "the paper's task is feasible; the status should be 'solver_failed' and the reason "
-    "should name the iteration limit (_diagnose's bisection also stops at max_iter, so it "
-    "always returns a reason and 'solver_failed' is unreachable)"))
 def test_planner_iteration_limit_is_named_as_such():
     res = plan(PlanTask.paper(), PlanSettings(model="hybrid", continuity="g1", max_iter=2))
     assert res.status == "solver_failed"

@@ -222,15 +222,11 @@ def check_rigid_motion(settings: PlanSettings, x: float, y: float, heading: floa
     assert res.dubins_word == (mirrored_word if mirror else base.dubins_word)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "planner bug: the NLP works in absolute coordinates, so a task far from the origin (map "
-    "or UTM coordinates) is badly scaled: at 3e5 m the certificate rejects a cusp "
-    "(verification_failed), at 1e6 m a 'solved' path is 150 m long, 206 % above the bound"))
 @pytest.mark.parametrize("offset", [3e5, 1e6])
 def test_far_from_the_origin_gives_the_same_plan(offset):
     task, base = _base(-10.0, 10.0, 0.0, 15.0)
     moved = transformed(task, 0.0, offset, offset, False)
-    res = plan(moved, G1)
+    res = plan(moved, G1)  # planned with the start at the origin, certified back in place
     check_result(moved, G1, res)
     assert res.success, res.reason
     assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
