@@ -297,6 +297,22 @@ def _perturbations(prob: PlanningProblem, base: np.ndarray, count: int, seed: in
 # ------------------------------------------------------------------------ plan
 
 
+def _succeed(task: PlanTask, settings: PlanSettings, return_status: str, curve: Any,
+             check: _Check, lower: float, iterations: int, word: str, t0: float) -> PlanResult:
+    """A verified plan: every number comes from the independent check, none from the NLP."""
+    return PlanResult(
+        success=True, status="solved" if return_status == "Solve_Succeeded" else "acceptable",
+        return_status=return_status,
+        reason=_success_reason(settings, check, lower, task.min_radius_m),
+        model=settings.model, continuity=settings.continuity, iterations=iterations,
+        solve_time_s=time.perf_counter() - t0, curve=curve, length_m=check.length,
+        min_radius_m=check.radius, start_heading_deg=check.start_deg,
+        end_heading_deg=check.end_deg, lower_bound_length_m=lower,
+        length_ratio=check.length / lower, max_sharpness_per_m2=check.rate,
+        violations=dict(check.violations), dubins_word=word,
+    )
+
+
 def _fail(task: PlanTask, settings: PlanSettings, status: str, reason: str, t0: float,
           lower: float = math.nan, return_status: str = "not_solved", iterations: int = 0,
           word: str = "", curve: Any = None, check: _Check | None = None) -> PlanResult:
@@ -368,18 +384,8 @@ def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPa
             curve = quintic_chain(cur, task, sigma, max_span=24 >> round_)
             check = _verify(curve, task, "g2", sigma, lower)
             if not check.failed:
-                status = "solved" if cur.return_status == "Solve_Succeeded" else "acceptable"
-                return PlanResult(
-                    success=True, status=status, return_status=cur.return_status,
-                    reason=_success_reason(settings, check, lower, r_min),
-                    model=settings.model, continuity=settings.continuity,
-                    iterations=iterations, solve_time_s=time.perf_counter() - t0,
-                    curve=curve, length_m=check.length, min_radius_m=check.radius,
-                    start_heading_deg=check.start_deg, end_heading_deg=check.end_deg,
-                    lower_bound_length_m=lower, length_ratio=check.length / lower,
-                    max_sharpness_per_m2=check.rate, violations=dict(check.violations),
-                    dubins_word=paths[0].word,
-                )
+                return _succeed(task, settings, cur.return_status, curve, check, lower,
+                                iterations, paths[0].word, t0)
             if set(check.failed) - {"curvature", "sharpness"}:
                 return None
             # widen the fit's margins: tighten the OCP's bounds by the certified shortfall
@@ -545,18 +551,8 @@ def _plan_at_origin(task: PlanTask, settings: PlanSettings) -> PlanResult:
             check = _verify(curve, task, settings.continuity, sigma, lower)
             last_check, last_out, last_curve = check, cur, curve
             if not check.failed:
-                status = "solved" if cur.return_status == "Solve_Succeeded" else "acceptable"
-                return PlanResult(
-                    success=True, status=status, return_status=cur.return_status,
-                    reason=_success_reason(settings, check, lower, r_min),
-                    model=settings.model, continuity=settings.continuity,
-                    iterations=iterations, solve_time_s=time.perf_counter() - t0,
-                    curve=curve, length_m=check.length, min_radius_m=check.radius,
-                    start_heading_deg=check.start_deg, end_heading_deg=check.end_deg,
-                    lower_bound_length_m=lower, length_ratio=check.length / lower,
-                    max_sharpness_per_m2=check.rate, violations=dict(check.violations),
-                    dubins_word=word,
-                )
+                return _succeed(task, settings, cur.return_status, curve, check, lower,
+                                iterations, word, t0)
             tighten = set(check.failed) & {"curvature", "sharpness"}
             if not tighten or set(check.failed) - {"curvature", "sharpness"}:
                 break
