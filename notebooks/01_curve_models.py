@@ -34,27 +34,16 @@
 # takes the longest to plan, several seconds).
 
 # %%
-import io
 
-import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, Markdown, display
+from IPython.display import Markdown, display
 
 from planner import metrics
 from planner.dubins import dubins_shortest
 from planner.paper import GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M, START, reproduce
 from scenarios import load
-from scenarios.figures import draw_limit, draw_slot, plane_axes
+from scenarios.figures import draw_limit, draw_slot, new_figure, plane_axes, show
 from scenarios.pipeline import plan_scenario
-
-
-def show(fig):
-    """Display a figure as PNG (the same in Jupyter and headless, any backend), then free it."""
-    buffer = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buffer.getvalue()))
 
 
 def meets_task(entry, tolerance_deg=5.0):
@@ -147,7 +136,7 @@ for family, entries in report.tables().items():
 # (40.5 m at R = 15.06 m, red cross) lies left of it: it cannot exist.
 
 # %%
-fig, ax = plt.subplots(figsize=(7, 5))
+fig, ax = new_figure(figsize=(7, 5))
 for family, entries in report.tables().items():
     ax.scatter([e.length_m for e in entries], [min(e.min_radius_m, 60.0) for e in entries],
                label=family, s=30)
@@ -181,7 +170,7 @@ def profile(curve, n=600):
     return s, metrics.curvature(pw, u)
 
 
-fig, ax = plt.subplots(figsize=(8, 4))
+fig, ax = new_figure(figsize=(8, 4))
 for family, entries in report.tables().items():
     for e in entries:
         if e.min_radius_m >= MIN_RADIUS_M:
@@ -251,7 +240,7 @@ ax.legend(fontsize=7, loc="lower left")
 show(fig)
 
 # %%
-fig, ax = plt.subplots(figsize=(8, 4))
+fig, ax = new_figure(figsize=(8, 4))
 for (model, continuity), r in optimised.items():
     if r.success:
         samples = r.sample(0.1)

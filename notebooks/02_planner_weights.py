@@ -35,18 +35,16 @@
 # against curvature smoothness.
 
 # %%
-import io
 import os
 
-import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, Markdown, clear_output, display
+from IPython.display import Markdown, clear_output, display
 
 from planner import metrics
 from planner.dubins import dubins_lower_bound
 from scenarios import load
 from scenarios.convert import plan_task
-from scenarios.figures import draw_slot, plane_axes
+from scenarios.figures import draw_slot, new_figure, plane_axes, show
 from scenarios.pipeline import plan_scenario, sampled_path
 from scenarios.report import figure_path_profiles
 
@@ -57,13 +55,6 @@ except ImportError:  # the notebook still runs, with the default run only
     widgets = None
 
 
-def show(fig):
-    """Display a figure as PNG (the same in Jupyter and headless, any backend), then free it."""
-    buffer = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buffer.getvalue()))
 
 
 # %% [markdown]
@@ -242,7 +233,7 @@ for continuity, value, r in sweep:
                     f"{r.solve_time_s:.2f} |")
 display(Markdown("\n".join(rows)))
 
-fig, (ax_s, ax_j) = plt.subplots(1, 2, figsize=(11, 4))
+fig, (ax_s, ax_j) = new_figure(1, 2, figsize=(11, 4))
 for continuity in SWEEP_CONTINUITIES:
     ok = [(v, r) for c, v, r in sweep if c == continuity and r.success]
     if not ok:

@@ -30,16 +30,15 @@
 # again. With `CI` set, the sweep is small and uses the fast RTI solver.
 
 # %%
-import io
 import os
 from dataclasses import fields
 
-import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import Image, Markdown, display
+from IPython.display import Markdown, display
 
 from scenarios import load
 from scenarios.convert import tracker_settings
+from scenarios.figures import new_figure, show
 from scenarios.pipeline import plan_scenario, sampled_path, track
 from scenarios.report import (
     figure_errors,
@@ -51,13 +50,6 @@ from scenarios.report import (
 FAST = bool(os.environ.get("CI"))
 
 
-def show(fig):
-    """Display a figure as PNG (the same in Jupyter and headless, any backend), then free it."""
-    buffer = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buffer.getvalue()))
 
 
 def table(header, rows):
@@ -163,7 +155,7 @@ show(figure_errors(result, path, scenario, params))
 # Solver time per control step (the NMPC must finish well inside the control step `dt`).
 
 # %%
-fig, ax = plt.subplots(figsize=(8, 3))
+fig, ax = new_figure(figsize=(8, 3))
 for name, colour in (("forward", "tab:green"), ("straighten", "tab:purple"),
                      ("reverse", "tab:red")):
     steps = result.phase == name
@@ -225,7 +217,7 @@ display(table(
       100 * r.metrics.forward_max_cross_track_m, r.metrics.max_steer_rate_deg_s]
      for v, r in sweep]))
 
-fig, ax = plt.subplots(figsize=(7, 4.5))
+fig, ax = new_figure(figsize=(7, 4.5))
 effort = [forward_effort(r) for _, r in sweep]
 error = [100 * r.metrics.forward_rms_cross_track_m for _, r in sweep]
 ax.plot(effort, error, color="0.6", linewidth=1.0, zorder=0)

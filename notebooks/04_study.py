@@ -30,28 +30,20 @@
 # bottom.
 
 # %%
-import io
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 from IPython.display import Image, Markdown, display
 
 from scenarios import study, study_report
+from scenarios.figures import new_figure, show
 from scenarios.pipeline import run_case
 
 FAST = bool(os.environ.get("CI"))
 
 
-def show(fig):
-    """Display a figure as PNG (the same in Jupyter and headless, any backend), then free it."""
-    buffer = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    display(Image(buffer.getvalue()))
 
 
 # %% [markdown]
@@ -128,7 +120,7 @@ for key in keys:
 # Planning and tracking wall time per case (tracking includes the plant simulation).
 
 # %%
-fig, ax = plt.subplots(figsize=(max(5.0, 0.6 * len(table)), 3.5))
+fig, ax = new_figure(figsize=(max(5.0, 0.6 * len(table)), 3.5))
 labels = [", ".join(f"{row[k]}" for k in keys) or str(row["index"]) for row in table]
 plan_t = [row["plan_time_s"] or 0.0 for row in table]
 track_t = [row["track_time_s"] or 0.0 for row in table]
@@ -148,7 +140,7 @@ show(fig)
 # shorter): the ratio shows how close the planner gets.
 
 # %%
-fig, ax = plt.subplots(figsize=(6, 4))
+fig, ax = new_figure(figsize=(6, 4))
 pairs = [(row["plan_lower_bound_m"], row["plan_length_m"], row["parked"]) for row in table
          if row["plan_length_m"] is not None and row["plan_lower_bound_m"] is not None]
 if pairs:
