@@ -85,6 +85,32 @@ def _qp_violation(sol: dict[str, Any], qp: dict[str, Any]) -> float:
     return worst if math.isfinite(worst) else math.inf
 
 
+class _Buffered:
+    """A CasADi Function evaluated in place on numpy arrays (no DM conversions).
+
+    ``inputs`` / ``outputs`` map the Function's argument / result names onto preallocated
+    flat arrays; write the inputs, :meth:`__call__`, read (copy) the outputs.
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        self.fun = fun
+        self._buf, self._eval = fun.buffer()
+        self.inputs = {fun.name_in(i): np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())}
+        self.outputs = {fun.name_out(i): np.zeros(fun.nnz_out(i)) for i in range(fun.n_out())}
+        for i, arr in enumerate(self.inputs.values()):
+            self._buf.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(self.outputs.values()):
+            self._buf.set_res(i, memoryview(arr))
+
+    def __call__(self) -> None:
+        self._eval()
+
+    def stats(self) -> dict[str, Any]:
+        """The Function's statistics of the last call."""
+        stats: dict[str, Any] = self._buf.stats()
+        return stats
+
+
 @dataclass(frozen=True)
 class StepResult:
     """What one control step decided and how the solve went."""
@@ -241,6 +267,11 @@ class NmpcTracker:
                 merged[key if known else f"ipopt.{key}"] = value
             self._solver = ca.nlpsol("nmpc", "ipopt", {"x": w, "p": p, "f": ca.sumsqr(r), "g": g},
                                      merged)
+            # Called through a FunctionBuffer on preallocated arrays: converting numpy
+            # arguments to DM and back costs ~0.3 ms per step (about 10 % of a solve).
+            self._ipopt_io = _Buffered(self._solver)
+            self._ipopt_io.inputs["lbg"][:] = self._lbg
+            self._ipopt_io.inputs["ubg"][:] = self._ubg
         else:
             J = ca.jacobian(r, w)
             H = ca.mtimes(J.T, J) + 1e-8 * ca.SX.eye(nw)  # Gauss-Newton, regularised
@@ -411,21 +442,24 @@ class NmpcTracker:
     def _solve(self, guess: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
                cold: bool) -> tuple[np.ndarray, bool, str, int]:
         if self.settings.solver == "ipopt":
-            args: dict[str, Any] = {"x0": guess, "p": p, "lbx": lbx, "ubx": ubx,
-                                    "lbg": self._lbg, "ubg": self._ubg}
+            io = self._ipopt_io
+            args = io.inputs
+            args["x0"][:], args["p"][:], args["lbx"][:], args["ubx"][:] = guess, p, lbx, ubx
             if not cold and self._lam is not None:
                 # Primal and dual warm start: from a shifted solution IPOPT then needs one or
                 # two iterations, against five from the primal point alone.
-                args["lam_x0"], args["lam_g0"] = self._shift_multipliers(*self._lam)
-            sol = self._solver(**args)
-            stats = self._solver.stats()
+                args["lam_x0"][:], args["lam_g0"][:] = self._shift_multipliers(*self._lam)
+            else:
+                args["lam_x0"][:], args["lam_g0"][:] = 0.0, 0.0
+            io()
+            stats = io.stats()
             status = str(stats.get("return_status", "unknown"))
             iters = int(stats.get("iter_count", 0))
             ok = status in _OK_IPOPT
+            sol = io.outputs
             if ok:
-                self._lam = (np.asarray(sol["lam_x"]).reshape(-1),
-                             np.asarray(sol["lam_g"]).reshape(-1))
-            return np.asarray(sol["x"]).reshape(-1), ok, status, iters
+                self._lam = (sol["lam_x"].copy(), sol["lam_g"].copy())
+            return sol["x"].copy(), ok, status, iters
         return self._rti(guess, p, lbx, ubx, self.settings.rti_warmup_iterations if cold else 1)
 
     def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
