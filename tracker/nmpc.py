@@ -94,13 +94,15 @@ class _Buffered:
 
     def __init__(self, fun: ca.Function) -> None:
         self.fun = fun
+        # (casadi's stub asks for a size too; the binding takes it from the buffer view)
+        self._buf: Any
         self._buf, self._eval = fun.buffer()
         self.inputs = {fun.name_in(i): np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())}
         self.outputs = {fun.name_out(i): np.zeros(fun.nnz_out(i)) for i in range(fun.n_out())}
         for i, arr in enumerate(self.inputs.values()):
-            self._buf.set_arg(i, memoryview(arr))
+            self._buf.set_arg(i, arr.data)
         for i, arr in enumerate(self.outputs.values()):
-            self._buf.set_res(i, memoryview(arr))
+            self._buf.set_res(i, arr.data)
 
     def __call__(self) -> None:
         self._eval()
