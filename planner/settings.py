@@ -164,10 +164,14 @@ class PlanSettings:
     weights: Weights = field(default_factory=Weights)
     """Objective weights (see :class:`Weights`)."""
     starts: int = 2
-    """Number of NLP starts (>= 1): the shortest Dubins path, the next Dubins word, then
-    seeded perturbations of the first."""
+    """Number of starts (>= 1). hybrid/g2: the smooth optimal-control problem is solved from
+    this many Dubins words, shortest first (the rest are tried only if none certifies).
+    Other models: the NLP starts from the shortest Dubins path, the next word, then seeded
+    perturbations of the first."""
     grid_per_segment: int = 24
-    """Grid points per polynomial piece where curvature, speed and sharpness are constrained."""
+    """Grid points per polynomial piece where the NLP constrains curvature, speed and
+    sharpness (the certificate then checks the whole curve). hybrid/g2 uses the smooth
+    optimal-control problem instead and needs the NLP only as a fallback."""
     max_iter: int = 500
     """IPOPT iteration limit per solve."""
     seed: int = 0
