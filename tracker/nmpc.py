@@ -55,16 +55,23 @@ _IPOPT_DEFAULTS: dict[str, Any] = {
     "ipopt.max_iter": 100,
     "ipopt.tol": 1e-6,
     "ipopt.acceptable_tol": 1e-4,
-    # Warm-started from a nearby solution: start the barrier low so IPOPT does not first
-    # push the iterate into the interior.
-    "ipopt.mu_init": 1e-3,
-    # Adaptive barrier updates need about half the iterations of the monotone default here.
-    "ipopt.mu_strategy": "adaptive",
+    # Warm-started from a nearby solution: start the barrier at about the final accuracy so
+    # IPOPT does not first push the iterate into the interior. With mu_init this low the
+    # monotone (Fiacco-McCormick) update needs as many iterations as the adaptive one (from
+    # mu_init 1e-3 it needed twice as many) and each is cheaper: no quality-function
+    # oracle and its extra back-solves (-8 % per step).
+    "ipopt.mu_init": 1e-7,
+    "ipopt.mu_strategy": "monotone",
     "ipopt.warm_start_init_point": "yes",
     "ipopt.warm_start_bound_push": 1e-6,
     "ipopt.warm_start_mult_bound_push": 1e-6,
     "ipopt.bound_push": 1e-6,
     "ipopt.linear_solver": "mumps",
+    # MUMPS repeats its analysis on every call (IPOPT builds a new linear solver per solve);
+    # the maximum-transversal permutation and scaling were half of it, ~0.35 ms a step. The
+    # KKT systems here are well scaled (iterations and solutions unchanged without them).
+    "ipopt.mumps_permuting_scaling": 0,
+    "ipopt.mumps_scaling": 0,
 }
 _CASADI_NLPSOL_KEYS = frozenset({
     "print_time", "record_time", "expand", "calc_lam_p", "calc_lam_x", "calc_multipliers",
