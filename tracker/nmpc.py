@@ -111,6 +111,14 @@ class _Buffered:
         for i, arr in enumerate(self.outputs.values()):
             self._buf.set_res(i, arr.data)
 
+    def share_input(self, name: str, arr: np.ndarray) -> None:
+        """Read input ``name`` from ``arr`` (e.g. another buffer's output): no copy."""
+        i = list(self.inputs).index(name)
+        if arr.shape != self.inputs[name].shape:
+            raise ValueError(f"{name}: {arr.shape} for {self.inputs[name].shape}")
+        self.inputs[name] = arr
+        self._buf.set_arg(i, arr.data)
+
     def __call__(self) -> None:
         self._eval()
 
@@ -286,7 +294,8 @@ class NmpcTracker:
             H = ca.mtimes(J.T, J) + 1e-8 * ca.SX.eye(nw)  # Gauss-Newton, regularised
             grad = ca.mtimes(J.T, r)
             A = ca.jacobian(g, w)
-            self._qp_data = ca.Function("qp_data", [w, p], [H, grad, A, g])
+            self._qp_data = ca.Function("qp_data", [w, p],
+                                        [H, ca.densify(grad), A, ca.densify(g)])
             qp_opts = self._qp_options(self.settings.qp_solver, opts)
             sparsity = {"h": H.sparsity(), "a": A.sparsity()}
             self._qp = ca.conic("rti_qp", self.settings.qp_solver, sparsity, qp_opts)
@@ -295,6 +304,20 @@ class NmpcTracker:
             self._qp_retry = (ca.conic("rti_qp_retry", "osqp", sparsity,
                                        self._qp_options("osqp", {}))
                               if self.settings.qp_solver != "osqp" else None)
+            # Evaluated in place: the QP reads H, ∇f and A straight from qp_data's output
+            # arrays, and A·Δw for the feasibility check comes from the same arrays (the DM
+            # conversions were half of an RTI step).
+            self._qpd_io = _Buffered(self._qp_data)
+            self._qp_io = _Buffered(self._qp)
+            for name, i in (("h", 0), ("g", 1), ("a", 2)):
+                if self._qp.sparsity_in(name) != self._qp_data.sparsity_out(i):
+                    raise RuntimeError(f"QP input {name!r} sparsity differs from qp_data's")
+                self._qp_io.share_input(name, self._qpd_io.outputs[self._qp_data.name_out(i)])
+            a_sym, dw_sym = ca.SX.sym("a", A.sparsity()), ca.SX.sym("dw", nw)
+            self._adw_io = _Buffered(ca.Function("a_dw", [a_sym, dw_sym],
+                                                 [ca.mtimes(a_sym, dw_sym)]))
+            self._adw_io.share_input("i0", self._qpd_io.outputs[self._qp_data.name_out(2)])
+            self._adw_io.share_input("i1", self._qp_io.outputs["x"])
 
     @staticmethod
     def _qp_options(name: str, user: dict[str, Any]) -> dict[str, Any]:
@@ -469,29 +492,57 @@ class NmpcTracker:
             if ok:
                 self._lam = (sol["lam_x"].copy(), sol["lam_g"].copy())
             return sol["x"].copy(), ok, status, iters
-        return self._rti(guess, p, lbx, ubx, self.settings.rti_warmup_iterations if cold else 1)
+        if cold:
+            return self._rti(guess, p, lbx, ubx, self.settings.rti_warmup_iterations, None)
+        return self._rti(guess, p, lbx, ubx, 1, self._lam)
 
     def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
-             iterations: int) -> tuple[np.ndarray, bool, str, int]:
+             iterations: int,
+             lam: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, bool, str, int]:
         status = "not run"
         name = self.settings.qp_solver
+        qd, qp_io = self._qpd_io, self._qp_io
+        qin, qout = qp_io.inputs, qp_io.outputs
+        h_out, grad_out, a_out, g_out = (qd.outputs[k] for k in qd.outputs)
+        # The active set of the last QP, shifted like the plan, starts qrqp's: where the
+        # acceleration bound is active along the horizon a cold active set cost ~30
+        # iterations (5 ms); the QP is strictly convex, so the solution does not change.
+        if lam is not None:
+            qin["lam_x0"][:], qin["lam_a0"][:] = self._shift_multipliers(*lam)
+        else:
+            qin["lam_x0"][:], qin["lam_a0"][:] = 0.0, 0.0
+        self._lam = None
         for it in range(1, iterations + 1):
-            H, grad, A, g = self._qp_data(w, p)
-            g = np.asarray(g).reshape(-1)
-            qp_args = {"h": H, "g": grad, "a": A, "lba": self._lbg - g, "uba": self._ubg - g,
-                       "lbx": lbx - w, "ubx": ubx - w}
-            sol = self._qp(**qp_args)
-            stats = self._qp.stats()
+            qd.inputs["i0"][:], qd.inputs["i1"][:] = w, p
+            qd()
+            np.subtract(self._lbg, g_out, out=qin["lba"])
+            np.subtract(self._ubg, g_out, out=qin["uba"])
+            np.subtract(lbx, w, out=qin["lbx"])
+            np.subtract(ubx, w, out=qin["ubx"])
+            qp_io()
+            stats = qp_io.stats()
             status = f"{name}: {stats.get('return_status', 'unknown')}"
             ok = bool(stats.get("success", False))
             if ok:
                 # qrqp can report success on a step that breaks the QP's own constraints
                 # (seen: |v_0 - v_prev| three times the acceleration bound): check them.
-                gap = _qp_violation(sol, qp_args)
+                self._adw_io()
+                dw, adw = qp_io.outputs["x"], self._adw_io.outputs["o0"]
+                gap = float(np.max(np.concatenate(
+                    [[0.0], qin["lbx"] - dw, dw - qin["ubx"], qin["lba"] - adw,
+                     adw - qin["uba"]])))  # NaN propagates
+                if not math.isfinite(gap):
+                    gap = math.inf
                 if gap > _QP_FEAS_TOL:
                     ok = False
                     status += f" (constraints violated by {gap:.3g})"
+            sol: dict[str, Any] = qout
             if not ok and self._qp_retry is not None:
+                qp_args: dict[str, Any] = {
+                    "h": ca.DM(self._qp_data.sparsity_out(0), h_out), "g": grad_out.copy(),
+                    "a": ca.DM(self._qp_data.sparsity_out(2), a_out),
+                    "lba": qin["lba"].copy(), "uba": qin["uba"].copy(),
+                    "lbx": qin["lbx"].copy(), "ubx": qin["ubx"].copy()}
                 sol = self._qp_retry(**qp_args)
                 retry = self._qp_retry.stats()
                 status += f"; osqp: {retry.get('return_status', 'unknown')}"
@@ -501,6 +552,9 @@ class NmpcTracker:
                     status += f" (constraints violated by {gap:.3g})"
             if not ok:
                 return w, False, status, it
+            qin["lam_x0"][:] = np.asarray(sol["lam_x"]).reshape(-1)
+            qin["lam_a0"][:] = np.asarray(sol["lam_a"]).reshape(-1)
+            self._lam = (qin["lam_x0"].copy(), qin["lam_a0"].copy())
             dw = np.asarray(sol["x"]).reshape(-1)
             w = w + dw
             if np.max(np.abs(dw)) < 1e-6:
