@@ -179,7 +179,15 @@ class NmpcTracker:
                              "straighten": (0.0, fwd * (1 + s.speed_margin)),
                              "reverse": (-rev * (1 + s.speed_margin), 0.0)}
         self._F = step_function(params, dt, s.rk4_substeps)
+        self._F_io = _Buffered(self._F)  # the warm start's tail, in place
         self._build(self._F, N)
+        # Square roots of each phase's weights, in the parameter layout (Qp, Rp, Qt, Rt).
+        self._sqrt_weights = {}
+        for ph in PHASES:
+            wts = s.weights.for_phase(ph)
+            self._sqrt_weights[ph] = np.concatenate(
+                [np.sqrt(wts.Q_p.as_tuple()), np.sqrt(wts.R_p.as_tuple()),
+                 np.sqrt(wts.Q_t.as_tuple()), np.sqrt(wts.R_t.as_tuple())])
         self._w: np.ndarray | None = None
         self._lam: tuple[np.ndarray, np.ndarray] | None = None  # IPOPT's (lam_x, lam_g)
         self._phase: str | None = None
@@ -343,20 +351,18 @@ class NmpcTracker:
         return self._failures
 
     def _pack(self, x0: np.ndarray, v_prev: float, ref: RefWindow, phase: str) -> np.ndarray:
-        s = self.settings
-        weights = s.weights.for_phase(phase)
+        sl, n1 = self._pslices, self.N + 1
         p = np.zeros(self._np)
-        tractor, trailer = ref.tractor.copy(), ref.trailer.copy()
-        # Unwrap the reference headings onto the measured ones (errors are plain differences).
-        tractor[:, 2] += 2 * math.pi * np.round((x0[2] - tractor[0, 2]) / (2 * math.pi))
-        trailer[:, 2] += 2 * math.pi * np.round((x0[3] - trailer[0, 2]) / (2 * math.pi))
-        values = {"x0": x0, "v_prev": [v_prev], "tractor": tractor.reshape(-1),
-                  "trailer": trailer.reshape(-1), "hitch": ref.hitch, "steer": ref.steer,
-                  "speed": ref.speed, "Qp": np.sqrt(weights.Q_p.as_tuple()),
-                  "Rp": np.sqrt(weights.R_p.as_tuple()), "Qt": np.sqrt(weights.Q_t.as_tuple()),
-                  "Rt": np.sqrt(weights.R_t.as_tuple())}
-        for name, value in values.items():
-            p[self._pslices[name]] = np.asarray(value, dtype=float).reshape(-1)
+        p[sl["x0"]] = x0
+        p[sl["v_prev"]] = v_prev
+        for name, arr, i in (("tractor", ref.tractor, 2), ("trailer", ref.trailer, 3)):
+            block = p[sl[name]].reshape(n1, 3)  # a view: stage-major (x, y, heading)
+            block[:] = arr
+            # Unwrap the reference headings onto the measured ones (errors are plain
+            # differences).
+            block[:, 2] += 2 * math.pi * np.round((x0[i] - block[0, 2]) / (2 * math.pi))
+        p[sl["hitch"]], p[sl["steer"]], p[sl["speed"]] = ref.hitch, ref.steer, ref.speed
+        p[sl["Qp"].start:sl["Rt"].stop] = self._sqrt_weights[phase]
         return p
 
     def _bounds(self, phase: str) -> tuple[np.ndarray, np.ndarray]:
@@ -365,29 +371,35 @@ class NmpcTracker:
         lbx[self._iu[:, 0]], ubx[self._iu[:, 0]] = lo, hi
         return lbx, ubx
 
+    def _step_model(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """One step of the prediction model, in place (no DM conversions)."""
+        xin, uin = self._F_io.inputs.values()
+        xin[:], uin[:] = x, u
+        self._F_io()
+        return next(iter(self._F_io.outputs.values())).copy()
+
     def _initial_guess(self, x0: np.ndarray, ref: RefWindow) -> np.ndarray:
         """Roll the model forward at the reference speeds, wheels held."""
-        F = self._F
         w = np.zeros(self._nw)
         xk = x0.copy()
         for k in range(self.N):
             uk = np.array([ref.speed[k], 0.0])
             w[self._ix[k]], w[self._iu[k]] = xk, uk
-            xk = np.asarray(F(xk, uk)).reshape(-1)
+            xk = self._step_model(xk, uk)
         w[self._ix[self.N]] = xk
         return w
 
     def _shifted(self, w: np.ndarray, steps: int = 1) -> np.ndarray:
         """The plan moved ``steps`` steps ahead, its tail extended by holding the last input."""
-        X = w[self._ix].copy()
-        U = w[self._iu].copy()
-        F = self._F
+        # Stage-ordered w = (x_0, u_0, ..., x_{N-1}, u_{N-1}, x_N): one shift moves every
+        # block one stage ahead, keeps u_{N-1} and appends F(x_N, u_{N-1}).
+        size, last = NX + NU, self.N * (NX + NU)
+        out = w.copy()
         for _ in range(steps):
-            x_last = np.asarray(F(X[-1], U[-1])).reshape(-1)
-            X = np.vstack([X[1:], x_last])
-            U = np.vstack([U[1:], U[-1:]])
-        out = np.empty(self._nw)
-        out[self._ix], out[self._iu] = X, U
+            src = out.copy()
+            out[:last - size] = src[size:last]
+            out[last - size:last - NU] = src[last:]
+            out[last:] = self._step_model(src[last:], src[last - NU:last])
         return out
 
     def _shift_multipliers(self, lam_x: np.ndarray,
