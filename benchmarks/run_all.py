@@ -34,9 +34,13 @@ def _run(script: str, *args: str) -> dict[str, Any]:
 
 
 def _planner_rows(numbers: dict[str, Any]) -> list[tuple[str, str, str]]:
-    rows = []
+    rows, seen = [], set()
     for case in numbers.get("cases", []):
-        label = f"plan {case['model']}/{case['continuity']} {case['heading_deg']:g}°"
+        tol = f" ±{case['tolerance_deg']:g}°" if case.get("tolerance_deg") else ""
+        label = f"plan {case['model']}/{case['continuity']} {case['heading_deg']:g}°{tol}"
+        if label in seen:  # the g2 table repeats the model table's exact-heading cases
+            continue
+        seen.add(label)
         detail = (f"{case['status']}, L {case['length_m']:.2f} m, ratio to Dubins "
                   f"{case['length_ratio']:.4f}" if case.get("length_m") else case["status"])
         grid = case.get("grid_time_ratio")
