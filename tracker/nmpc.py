@@ -80,6 +80,8 @@ _CASADI_NLPSOL_KEYS = frozenset({
 """solver_options keys passed to CasADi's nlpsol as they are; all others are IPOPT options."""
 _OK_IPOPT = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _QP_FEAS_TOL = 1e-6
+_QRQP_WARM_MAX_ITER = 50
+"""qrqp iterations allowed from a warm active set before the cold solve takes over."""
 """Largest violation of its own (linearised) constraints an RTI QP step may have."""
 
 
@@ -307,6 +309,13 @@ class NmpcTracker:
             qp_opts = self._qp_options(self.settings.qp_solver, opts)
             sparsity = {"h": H.sparsity(), "a": A.sparsity()}
             self._qp = ca.conic("rti_qp", self.settings.qp_solver, sparsity, qp_opts)
+            # Warm-started from the last active set qrqp needs a few iterations; when that
+            # start is bad (noisy steps) it can cycle to its 1000-iteration limit (~100 ms):
+            # cap the warm attempt and fall back to the cold solve.
+            warm_opts = dict(qp_opts)
+            if self.settings.qp_solver == "qrqp":
+                warm_opts.setdefault("max_iter", _QRQP_WARM_MAX_ITER)
+            self._qp_warm = ca.conic("rti_qp_warm", self.settings.qp_solver, sparsity, warm_opts)
             # qrqp (active set) can stall on degenerate active sets; such a QP is retried
             # with OSQP (ADMM, slower but robust) rather than failing the step.
             self._qp_retry = (ca.conic("rti_qp_retry", "osqp", sparsity,
@@ -316,16 +325,18 @@ class NmpcTracker:
             # arrays, and A·Δw for the feasibility check comes from the same arrays (the DM
             # conversions were half of an RTI step).
             self._qpd_io = _Buffered(self._qp_data)
-            self._qp_io = _Buffered(self._qp)
+            self._qp_io = _Buffered(self._qp_warm)
             for name, i in (("h", 0), ("g", 1), ("a", 2)):
                 if self._qp.sparsity_in(name) != self._qp_data.sparsity_out(i):
                     raise RuntimeError(f"QP input {name!r} sparsity differs from qp_data's")
                 self._qp_io.share_input(name, self._qpd_io.outputs[self._qp_data.name_out(i)])
+            self._qp_cold_io = _Buffered(self._qp)  # the same inputs, its own outputs
+            for name, arr in self._qp_io.inputs.items():
+                self._qp_cold_io.share_input(name, arr)
             a_sym, dw_sym = ca.SX.sym("a", A.sparsity()), ca.SX.sym("dw", nw)
             self._adw_io = _Buffered(ca.Function("a_dw", [a_sym, dw_sym],
                                                  [ca.mtimes(a_sym, dw_sym)]))
             self._adw_io.share_input("i0", self._qpd_io.outputs[self._qp_data.name_out(2)])
-            self._adw_io.share_input("i1", self._qp_io.outputs["x"])
 
     @staticmethod
     def _qp_options(name: str, user: dict[str, Any]) -> dict[str, Any]:
@@ -514,7 +525,7 @@ class NmpcTracker:
         status = "not run"
         name = self.settings.qp_solver
         qd, qp_io = self._qpd_io, self._qp_io
-        qin, qout = qp_io.inputs, qp_io.outputs
+        qin = qp_io.inputs
         h_out, grad_out, a_out, g_out = (qd.outputs[k] for k in qd.outputs)
         # The active set of the last QP, shifted like the plan, starts qrqp's: where the
         # acceleration bound is active along the horizon a cold active set cost ~30
@@ -531,24 +542,17 @@ class NmpcTracker:
             np.subtract(self._ubg, g_out, out=qin["uba"])
             np.subtract(lbx, w, out=qin["lbx"])
             np.subtract(ubx, w, out=qin["ubx"])
-            qp_io()
-            stats = qp_io.stats()
-            status = f"{name}: {stats.get('return_status', 'unknown')}"
-            ok = bool(stats.get("success", False))
-            if ok:
-                # qrqp can report success on a step that breaks the QP's own constraints
-                # (seen: |v_0 - v_prev| three times the acceleration bound): check them.
-                self._adw_io()
-                dw, adw = qp_io.outputs["x"], self._adw_io.outputs["o0"]
-                gap = float(np.max(np.concatenate(
-                    [[0.0], qin["lbx"] - dw, dw - qin["ubx"], qin["lba"] - adw,
-                     adw - qin["uba"]])))  # NaN propagates
-                if not math.isfinite(gap):
-                    gap = math.inf
-                if gap > _QP_FEAS_TOL:
-                    ok = False
-                    status += f" (constraints violated by {gap:.3g})"
-            sol: dict[str, Any] = qout
+            warm = bool(qin["lam_x0"].any() or qin["lam_a0"].any())
+            io = qp_io if warm else self._qp_cold_io
+            ok, status = self._qp_attempt(io, f"{name}: ")
+            if not ok and warm:
+                # A warm active set from a noisy step can leave qrqp without a search
+                # direction: solve it cold (as without warm start) before the OSQP retry.
+                qin["lam_x0"][:], qin["lam_a0"][:] = 0.0, 0.0
+                io = self._qp_cold_io
+                ok, cold_status = self._qp_attempt(io, f"{name} cold: ")
+                status += "; " + cold_status
+            sol: dict[str, Any] = io.outputs
             if not ok and self._qp_retry is not None:
                 qp_args: dict[str, Any] = {
                     "h": ca.DM(self._qp_data.sparsity_out(0), h_out), "g": grad_out.copy(),
@@ -572,6 +576,30 @@ class NmpcTracker:
             if np.max(np.abs(dw)) < 1e-6:
                 return w, True, status, it
         return w, True, status, iterations
+
+    def _qp_attempt(self, qp_io: _Buffered, label: str) -> tuple[bool, str]:
+        """Solve the RTI QP held in the buffers; success and status."""
+        qin = qp_io.inputs
+        qp_io()
+        stats = qp_io.stats()
+        status = f"{label}{stats.get('return_status', 'unknown')}"
+        ok = bool(stats.get("success", False))
+        if ok:
+            # qrqp can report success on a step that breaks the QP's own constraints
+            # (seen: |v_0 - v_prev| three times the acceleration bound): check them.
+            dw = qp_io.outputs["x"]
+            self._adw_io.inputs["i1"][:] = dw
+            self._adw_io()
+            adw = self._adw_io.outputs["o0"]
+            gap = float(np.max(np.concatenate(
+                [[0.0], qin["lbx"] - dw, dw - qin["ubx"], qin["lba"] - adw,
+                 adw - qin["uba"]])))  # NaN propagates
+            if not math.isfinite(gap):
+                gap = math.inf
+            if gap > _QP_FEAS_TOL:
+                ok = False
+                status += f" (constraints violated by {gap:.3g})"
+        return ok, status
 
     def cost(self, w: np.ndarray, p: np.ndarray) -> float:
         """The NMPC objective at ``w`` (diagnostics)."""
