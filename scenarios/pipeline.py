@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from planner.plan import PlanResult, plan
 
+from planner.plan import PlanResult, plan
 from scenarios.convert import (
     plan_settings,
     plan_task,
