@@ -17,7 +17,7 @@ from planner.curves import BSpline
 from planner.dubins import dubins_shortest
 from planner.metrics import curvature, heading
 from planner.paper import GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M, START, PaperEntry, PaperReport
-from scenarios.figures import draw_limit, plane_axes, save
+from scenarios.figures import draw_limit, new_figure, plane_axes, save
 
 __all__ = [
     "fig04_quadratic",
@@ -96,8 +96,7 @@ def fig05_quadratic_vs_cubic(report: PaperReport) -> Figure:
 
 def fig06_cubic_headings(report: PaperReport) -> Figure:
     """Fig. 6: the ten cubic schemes of Table 2 and their heading along the arc length."""
-    fig = Figure(figsize=(13.0, 6.0))
-    ax, bx = fig.subplots(1, 2)
+    fig, (ax, bx) = new_figure(1, 2, figsize=(13.0, 6.0))
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -147,8 +146,7 @@ def fig07_bspline_degrees(report: PaperReport) -> Figure:
 
 def fig08_bspline_bars(report: PaperReport) -> Figure:
     """Fig. 8: length and certified minimum radius of the six B-spline schemes."""
-    fig = Figure(figsize=(11.0, 4.5))
-    ax, bx = fig.subplots(1, 2)
+    fig, (ax, bx) = new_figure(1, 2, figsize=(11.0, 4.5))
     labels = [e.label.replace("Scheme ", "S") for e in report.bspline]
     x = np.arange(len(labels))
     ax.bar(x, [e.length_m for e in report.bspline], color="tab:blue")
@@ -191,8 +189,7 @@ def fig09_hybrid_model(report: PaperReport) -> Figure:
 
 def fig10_hybrid(report: PaperReport) -> Figure:
     """Fig. 10: the reconstructed hybrid against the Dubins bound, and its curvature."""
-    fig = Figure(figsize=(13.0, 6.0))
-    ax, bx = fig.subplots(1, 2)
+    fig, (ax, bx) = new_figure(1, 2, figsize=(13.0, 6.0))
     e = report.hybrid[0]
     smp = _sample(e.curve)
     ax.set_aspect("equal", adjustable="datalim")
