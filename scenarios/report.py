@@ -215,6 +215,7 @@ def write_gif(out: Path, scenario: Scenario, params: VehicleParams, path: Sample
     ax.plot(path.x, path.y, color="k", linestyle="--", linewidth=1.0)
     xs = np.concatenate([result.state[:, 0], path.x])
     ys = np.concatenate([result.state[:, 1], path.y, [sl.y_m - sl.depth_m]])
+    ax.set_aspect("equal", adjustable="box")  # fixed limits: the frame must not move
     ax.set_xlim(xs.min() - 15, xs.max() + 15)
     ax.set_ylim(ys.min() - 5, ys.max() + 5)
     tractor_patch = ax.fill([], [], color=TRACTOR_COLOUR, alpha=0.6)[0]
