@@ -12,7 +12,7 @@ the exit code is 1 if any failed (2 for bad usage).
 
     python notebooks/run_notebooks.py                 # all notebooks, fast mode
     python notebooks/run_notebooks.py notebooks/02_planner_weights.py --full
-    python notebooks/run_notebooks.py --executed-dir /tmp/nb   # keep the executed .ipynb
+    python notebooks/run_notebooks.py --executed-dir DIR   # keep the executed .ipynb
 """
 
 from __future__ import annotations
