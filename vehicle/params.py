@@ -8,9 +8,12 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 
-def _check_finite_positive(owner: str, name: str, value: float) -> None:
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
+def check_nonnegative(owner: str, name: str, value: float, strict: bool = True) -> None:
+    """Raise ``ValueError`` naming ``owner.name`` unless value is finite and > 0 (>= 0)."""
+    if not math.isfinite(value) or value < 0.0 or (strict and value == 0.0):
+        bound = "> 0" if strict else ">= 0"
+        raise ValueError(f"{owner}.{name} must be a finite number {bound}, got {value!r}")
+
 
 
 @dataclass(frozen=True)
@@ -28,8 +31,8 @@ class BodyOutline:
     """Distance from the reference axle back to the rear edge (the rest lies ahead of it)."""
 
     def __post_init__(self) -> None:
-        _check_finite_positive("BodyOutline", "length_m", self.length_m)
-        _check_finite_positive("BodyOutline", "width_m", self.width_m)
+        check_nonnegative("BodyOutline", "length_m", self.length_m)
+        check_nonnegative("BodyOutline", "width_m", self.width_m)
         overhang = self.rear_overhang_m
         if not math.isfinite(overhang) or not 0.0 <= overhang < self.length_m:
             raise ValueError(
@@ -77,7 +80,7 @@ class VehicleParams:
         for name in ("tractor_wheelbase_m", "trailer_wheelbase_m", "max_steer_deg",
                      "max_steer_rate_deg_s", "max_hitch_deg", "forward_speed_kmh",
                      "reverse_speed_kmh", "max_accel_mps2"):
-            _check_finite_positive("VehicleParams", name, getattr(self, name))
+            check_nonnegative("VehicleParams", name, getattr(self, name))
         if not math.isfinite(self.coupling_offset_m):
             raise ValueError("VehicleParams.coupling_offset_m must be finite")
         if abs(self.coupling_offset_m) >= self.trailer_wheelbase_m:

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from vehicle.kinematics import NU, NX, dynamics
-from vehicle.params import VehicleParams
+from vehicle.params import VehicleParams, check_nonnegative
 
 
 @dataclass(frozen=True)
@@ -30,9 +30,7 @@ class Mismatch:
 
     def __post_init__(self) -> None:
         for name in ("tractor_wheelbase_scale", "coupling_offset_scale", "trailer_wheelbase_scale"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0:
-                raise ValueError(f"Mismatch.{name} must be a finite number > 0, got {value!r}")
+            check_nonnegative("Mismatch", name, getattr(self, name), strict=True)
 
     def apply(self, params: VehicleParams) -> VehicleParams:
         return params.scaled(self.tractor_wheelbase_scale, self.coupling_offset_scale,
@@ -52,9 +50,7 @@ class Noise:
 
     def __post_init__(self) -> None:
         for name in ("position_m", "heading_deg", "steer_deg"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value < 0:
-                raise ValueError(f"Noise.{name} must be a finite number >= 0, got {value!r}")
+            check_nonnegative("Noise", name, getattr(self, name), strict=False)
 
     @property
     def sigma(self) -> np.ndarray:
