@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from planner.settings import PlanSettings, PlanTask
 from scenarios.schema import Scenario
 from tracker.settings import TrackerSettings
-from vehicle.simulate import Mismatch, Noise
+from vehicle.simulate import Mismatch, Noise, Plant
 
 
 def plan_task(scenario: Scenario) -> PlanTask:
@@ -36,9 +38,16 @@ def tracker_settings(scenario: Scenario) -> TrackerSettings:
     return settings
 
 
-def plant_mismatch(scenario: Scenario) -> Mismatch:
-    return Mismatch(**scenario.plant.mismatch.model_dump())
+def start_state(scenario: Scenario) -> np.ndarray:
+    """(x, y, θ0, θ1, δ) at the start: θ1 = θ0 − hitch."""
+    s = scenario.start
+    th0 = math.radians(s.heading_deg)
+    return np.array([s.x_m, s.y_m, th0, th0 - math.radians(s.hitch_deg),
+                     math.radians(s.steer_deg)])
 
 
-def plant_noise(scenario: Scenario) -> Noise:
-    return Noise(**scenario.plant.noise.model_dump())
+def plant(scenario: Scenario) -> Plant:
+    """The simulated truck at the start pose, with the scenario's mismatch, noise and seed."""
+    return Plant(scenario.vehicle_params(), start_state(scenario),
+                 Mismatch(**scenario.plant.mismatch.model_dump()),
+                 Noise(**scenario.plant.noise.model_dump()), seed=scenario.plant.seed)

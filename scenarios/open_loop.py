@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from scenarios import convert
 from scenarios.figures import draw_bodies, draw_slot, plane_axes, save
 from scenarios.outputs import write_json
 from scenarios.schema import Scenario
 from vehicle.kinematics import hitch_angle, steady_state_hitch, trailer_axle
-from vehicle.simulate import Mismatch, Noise, Plant
 
 
 def run_open_loop(scenario: Scenario, out: Path, seconds: float = 20.0,
@@ -26,11 +26,7 @@ def run_open_loop(scenario: Scenario, out: Path, seconds: float = 20.0,
         steer_deg = math.degrees(math.atan(params.tractor_wheelbase_m
                                            / scenario.planner.min_radius_m))
     steer = math.radians(steer_deg)
-    s = scenario.start
-    x0 = np.array([s.x_m, s.y_m, math.radians(s.heading_deg),
-                   math.radians(s.heading_deg - s.hitch_deg), math.radians(s.steer_deg)])
-    plant = Plant(params, x0, Mismatch(**scenario.plant.mismatch.model_dump()),
-                  Noise(**scenario.plant.noise.model_dump()), seed=scenario.plant.seed)
+    plant = convert.plant(scenario)
     states = [plant.state.copy()]
     for _ in range(round(seconds / dt)):
         rate = float(np.clip((steer - plant.state[4]) / dt, -params.max_steer_rate_radps,

@@ -7,7 +7,6 @@ worker therefore builds each solver once and reuses it for every case it runs.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -18,8 +17,7 @@ from planner.plan import PlanResult, plan
 from scenarios.convert import (
     plan_settings,
     plan_task,
-    plant_mismatch,
-    plant_noise,
+    plant,
     tracker_settings,
 )
 from scenarios.loader import load
@@ -29,7 +27,6 @@ from tracker.nmpc import NmpcTracker
 from tracker.reference import Reference, SampledPath, Slot
 from tracker.settings import TrackerSettings
 from vehicle.params import VehicleParams
-from vehicle.simulate import Plant
 
 SAMPLE_DS_M = 0.05
 """Spacing of the planned path handed to the tracker."""
@@ -45,13 +42,6 @@ def sampled_path(result: PlanResult, ds: float = SAMPLE_DS_M) -> SampledPath:
     samples = result.sample(ds)
     return SampledPath(s=samples["s"], x=samples["x"], y=samples["y"],
                        heading=samples["heading"], curvature=samples["curvature"])
-
-
-def start_state(scenario: Scenario) -> np.ndarray:
-    """(x, y, θ0, θ1, δ) at the start: θ1 = θ0 − hitch."""
-    s = scenario.start
-    th0 = math.radians(s.heading_deg)
-    return np.array([s.x_m, s.y_m, th0, th0 - math.radians(s.hitch_deg), math.radians(s.steer_deg)])
 
 
 def slot_of(scenario: Scenario) -> Slot:
@@ -78,9 +68,7 @@ def track(scenario: Scenario, path: SampledPath) -> TrackResult:
     params = scenario.vehicle_params()
     settings = tracker_settings(scenario)
     reference = Reference(path, slot_of(scenario), params, settings)
-    plant = Plant(params, start_state(scenario), plant_mismatch(scenario), plant_noise(scenario),
-                  seed=scenario.plant.seed)
-    return run(reference, tracker_for(params, settings), plant)
+    return run(reference, tracker_for(params, settings), plant(scenario))
 
 
 @dataclass(frozen=True)
