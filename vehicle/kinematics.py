@@ -153,3 +153,22 @@ def steady_state_hitch(radius: float, lengths: Sequence[float] | np.ndarray) -> 
     if L1 > hyp:
         raise ValueError(f"no steady state: trailer wheelbase {L1} exceeds √(R² + a²) = {hyp:.3f}")
     return math.asin(L1 / hyp) - math.atan2(a, radius)
+
+
+def trailer_heading_slope(theta0: Any, theta1: Any, kappa: Any, direction: float,
+                          lengths: Any) -> Any:
+    """dθ1/ds along the tractor rear-axle path: the hitch ODE in arc length.
+
+    Dividing the time model by |v| gives, with ``direction`` d = +1 (forward) or −1
+    (reverse) and κ0 the steering curvature tan δ / L0 (the vehicle's own sense)::
+
+        dθ1/ds = d · (sin(θ0 − θ1) + a κ0 cos(θ0 − θ1)) / L1
+
+    Floats/numpy or CasADi symbols alike (the planner integrates the trailer with it).
+    """
+    if isinstance(lengths, _CasadiTypes):
+        a, L1 = lengths[1], lengths[2]
+    else:
+        a, L1 = float(lengths[1]), float(lengths[2])
+    psi = theta0 - theta1
+    return direction * (ca.sin(psi) + a * kappa * ca.cos(psi)) / L1
