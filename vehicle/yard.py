@@ -38,7 +38,7 @@ def _as_polygon(owner: str, points: Sequence[Sequence[float]]) -> np.ndarray:
 
 def box_polygon(x_m: float, y_m: float, heading_deg: float, length_m: float,
                 width_m: float) -> np.ndarray:
-    """Corners (4, 2), counter-clockwise, of a box centred at (x, y) with its length along heading."""
+    """Corners (4, 2), counter-clockwise, of a box centred at (x, y), its length along heading."""
     h = math.radians(heading_deg)
     along = np.array([math.cos(h), math.sin(h)]) * length_m / 2
     side = np.array([-math.sin(h), math.cos(h)]) * width_m / 2
