@@ -166,9 +166,6 @@ def trailer_heading_slope(theta0: Any, theta1: Any, kappa: Any, direction: float
 
     Floats/numpy or CasADi symbols alike (the planner integrates the trailer with it).
     """
-    if isinstance(lengths, _CasadiTypes):
-        a, L1 = lengths[1], lengths[2]
-    else:
-        a, L1 = float(lengths[1]), float(lengths[2])
+    a, L1 = _unpack(lengths, 3)[1:]
     psi = theta0 - theta1
     return direction * (ca.sin(psi) + a * kappa * ca.cos(psi)) / L1

@@ -22,7 +22,7 @@ BOUNDARY = "boundary"
 """The name under which the outside of the drivable boundary is reported."""
 
 
-def _as_polygon(owner: str, points: Sequence[Sequence[float]]) -> np.ndarray:
+def _as_polygon(owner: str, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 3:
         raise ValueError(f"{owner}: a polygon needs >= 3 points [x, y], got shape {pts.shape}")
