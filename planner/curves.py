@@ -1,8 +1,9 @@
 """Planar curve families behind one interface: Bezier, piecewise Bezier, clamped B-spline.
 
 Every family evaluates points and parameter derivatives on floats / numpy arrays and on CasADi
-symbols alike (design.md convention 2), so the same object serves the NLP (symbolic control
-points), the certificate (exact Bernstein coefficients) and the plots (vectorised sampling).
+symbols alike (docs/architecture.md, convention 2), so the same object serves the NLP
+(symbolic control points), the certificate (exact Bernstein coefficients) and the plots
+(vectorised sampling).
 
 Conventions
 -----------

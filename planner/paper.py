@@ -158,7 +158,7 @@ class PaperEntry:
         return self.min_radius_m - self.paper_min_radius_m
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: the issue's keys first, then the paper's values and notes."""
+        """JSON-ready dict: the contract keys first, then the paper's values and notes."""
         out: dict[str, Any] = {
             "label": self.label,
             "control_points": [[float(x), float(y)] for x, y in self.control_points],

@@ -4,7 +4,7 @@ One :class:`PlanningProblem` per ``(model, continuity, grid_per_segment, max_ite
 solver_options)`` is built once (``get_problem`` caches it) and solved many times: start and
 goal pose, R_min, start curvature, sharpness bound, speed floor and objective weights are
 CasADi *parameters*; heading tolerances enter through the variable bounds; so a new task, a
-multi-start or a tightened radius never rebuilds anything (design.md convention 3).
+multi-start or a tightened radius never rebuilds anything (docs/architecture.md, convention 3).
 
 Decision variables are geometric and well scaled: leg lengths along the end tangents (m),
 free points (m), an end-heading offset φ within the tolerance (rad), and for the G2 hybrid

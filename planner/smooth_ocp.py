@@ -18,7 +18,7 @@ of high-degree polynomials, 100–500 IPOPT iterations. Written in arc length it
              tolerance of the goal heading, z_N = 0
     cost     w_length·L + w_heading·(θ_N - θ_goal)² + w_smooth·∫(dκ/ds)² ds
 
-Every bound is a *simple* variable bound, scaled to [-1, 1] (design.md, "Numerics that
+Every bound is a *simple* variable bound, scaled to [-1, 1] (docs/architecture.md, "Numerics that
 matter"), the dynamics are the only equality constraints, and IPOPT converges in 10–20
 iterations (about 10 ms). The problem is built once (:func:`get_smooth_ocp` caches it) with the
 task as parameters; the curvature and sharpness margins and the heading window are bounds,
