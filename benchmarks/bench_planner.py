@@ -11,7 +11,7 @@ In the same run, a brute-force grid search at the paper's search ranges:
 * cubic: the paper's virtual arc lengths L1, L2 (P1 on the start ray, P2 on the goal ray)
   on a 1 m grid over [1, 50] m each (2 500 curves).
 
-A grid curve is feasible when its certified radius is >= R_min·(1 - 1e-4); the check is that
+A grid curve is feasible when its certified radius is >= R_min exactly; the check is that
 no feasible grid curve is shorter than plan()'s (when plan() says infeasible: that the grid
 finds no feasible curve either), and the time ratio grid / plan.
 
@@ -47,7 +47,7 @@ CASES: tuple[tuple[Model, Continuity], ...] = (
     ("quadratic", "g1"), ("cubic", "g1"), ("bspline", "g1"), ("hybrid", "g1"), ("hybrid", "g2"),
 )
 R_MIN = 15.0
-R_OK = R_MIN * (1 - 1e-4)
+R_OK = R_MIN
 QUAD_START_TOL_DEG = 0.25
 
 
@@ -73,7 +73,7 @@ def _certify_best(ctrl: np.ndarray, prefilter: np.ndarray) -> tuple[float, int]:
     best, count = math.inf, 0
     for c in ctrl[prefilter]:
         b = Bezier(c)
-        if metrics.certified_min_radius(b, 1e-4).lower_m >= R_OK:
+        if metrics.certified_min_radius(b, 1e-8, at_least=R_OK).lower_m >= R_OK:
             count += 1
             best = min(best, metrics.length(b))
     return best, count
@@ -191,8 +191,8 @@ def envelope(n: int, seed: int = 2024) -> None:
         res = plan(task, settings)
         times.append(time.perf_counter() - t)
         statuses.append(res.status)
-        good = (res.success and res.min_radius_m >= r * (1 - 1e-4)
-                and res.max_sharpness_per_m2 <= settings.sharpness_per_m2 * (1 + 2e-3)
+        good = (res.success and res.min_radius_m >= r
+                and res.max_sharpness_per_m2 <= settings.sharpness_per_m2
                 and res.length_m >= res.lower_bound_length_m)
         ok += good
         if not good:

@@ -302,7 +302,8 @@ class CertifiedRate:
     cusp: bool
 
 
-def certified_min_radius(curve: Any, rel_tol: float = 1e-3) -> CertifiedRadius:
+def certified_min_radius(curve: Any, rel_tol: float = 1e-3,
+                         at_least: float | None = None) -> CertifiedRadius:
     """Certified minimum radius of curvature over the whole curve.
 
     Parameters
@@ -312,6 +313,12 @@ def certified_min_radius(curve: Any, rel_tol: float = 1e-3) -> CertifiedRadius:
     rel_tol
         Relative gap allowed between the certified curvature upper bound and a curvature
         attained on the curve: ``upper_m <= (1 + rel_tol) * lower_m``.
+    at_least
+        Optional radius to decide: parts of the curve already proven to have radius
+        ``>= at_least`` are not refined further, so a curve that runs along the bound is
+        decided with a small ``rel_tol`` without subdividing every arc at the bound. Then
+        ``lower_m >= at_least`` exactly when the proof succeeded (``lower_m`` may then be
+        below the true minimum by more than ``rel_tol``, never above it).
 
     Returns
     -------
@@ -319,6 +326,9 @@ def certified_min_radius(curve: Any, rel_tol: float = 1e-3) -> CertifiedRadius:
     """
     _check_tol(rel_tol)
     ps = pieces(curve)
+    floor = _STRAIGHT / _extent(ps)
+    if at_least is not None and at_least > 0.0:
+        floor = max(floor, 1.0 / at_least)
     polys = [_curvature_polys(p) for p in ps]
     b = _certify_ratio(
         [q[0] for q in polys],
@@ -327,7 +337,7 @@ def certified_min_radius(curve: Any, rel_tol: float = 1e-3) -> CertifiedRadius:
         np.array([_ROUNDING * q[3].max() for q in polys]),
         1.5,
         rel_tol,
-        _STRAIGHT / _extent(ps),
+        floor,
     )
     if b.cusp:
         return CertifiedRadius(0.0, 0.0, b.at_u, True)
@@ -336,10 +346,19 @@ def certified_min_radius(curve: Any, rel_tol: float = 1e-3) -> CertifiedRadius:
     return CertifiedRadius(float(lower), float(upper), b.at_u, False)
 
 
-def certified_max_curvature_rate(curve: Any, rel_tol: float = 1e-3) -> CertifiedRate:
-    """Certified upper bound on ``|dκ/ds| = |N'D - 1.5 N D'| / D^3`` over the whole curve."""
+def certified_max_curvature_rate(curve: Any, rel_tol: float = 1e-3,
+                                 at_most: float | None = None) -> CertifiedRate:
+    """Certified upper bound on ``|dκ/ds| = |N'D - 1.5 N D'| / D^3`` over the whole curve.
+
+    ``at_most``, like ``at_least`` of :func:`certified_min_radius`: parts proven to have
+    ``|dκ/ds| <= at_most`` are not refined further, so ``upper_per_m2 <= at_most`` exactly
+    when that bound is proven.
+    """
     _check_tol(rel_tol)
     ps = pieces(curve)
+    floor = _STRAIGHT / _extent(ps) ** 2
+    if at_most is not None:
+        floor = max(floor, at_most)
     nums, dens, num_err, den_err = [], [], [], []
     for p in ps:
         n, d, nm, dm = _curvature_polys(p)
@@ -350,7 +369,7 @@ def certified_max_curvature_rate(curve: Any, rel_tol: float = 1e-3) -> Certified
         num_err.append(_ROUNDING * mm.max())
         den_err.append(_ROUNDING * dm.max())
     b = _certify_ratio(
-        nums, dens, np.array(num_err), np.array(den_err), 3.0, rel_tol, _STRAIGHT / _extent(ps) ** 2
+        nums, dens, np.array(num_err), np.array(den_err), 3.0, rel_tol, floor
     )
     if b.cusp:
         return CertifiedRate(np.inf, np.inf, b.at_u, True)

@@ -49,9 +49,13 @@ from planner.smooth_ocp import OcpSolution, get_smooth_ocp, quintic_chain
 __all__ = ["PlanError", "PlanResult", "plan"]
 
 RADIUS_REL_TOL = 1e-4
-"""Certified radius must be >= R_min·(1 - RADIUS_REL_TOL) (the certificate's own gap)."""
+"""Relative gap of the radius certificate (attained vs certified); the NLP plans this far
+above R_min so that the certificate can prove R >= R_min exactly (no slack is accepted)."""
 SHARPNESS_REL_TOL = 2e-3
-"""Certified |dκ/ds| must be <= σ_max·(1 + SHARPNESS_REL_TOL)."""
+"""Relative margin the re-solves keep below σ_max; the certificate must prove |dκ/ds| <= σ_max
+exactly."""
+_FINE_REL_TOL = 1e-8
+"""Gap of the second, finer certificate run when the first cannot decide against the bound."""
 _POS_TOL = 1e-6  # m, relative to max(1, chord)
 _ANG_TOL = 1e-6  # rad
 _TIGHTEN_ROUNDS = 4
@@ -201,10 +205,10 @@ def _verify(curve: PiecewiseBezier | BSpline, task: PlanTask, continuity: str,
     v["end_heading"] = max(0.0, abs(math.remainder(math.radians(edeg) - task.goal_heading_rad,
                                                    2 * math.pi)) - task.heading_tolerance_rad)
     tolerances["start_heading"] = tolerances["end_heading"] = _ANG_TOL
-    cert = metrics.certified_min_radius(pw, rel_tol=RADIUS_REL_TOL)
+    cert = _certified_radius(pw, task.min_radius_m)
     radius = 0.0 if cert.cusp else cert.lower_m
     v["curvature"] = max(0.0, task.min_radius_m - radius)
-    tolerances["curvature"] = RADIUS_REL_TOL * task.min_radius_m
+    tolerances["curvature"] = 0.0
     v["speed_floor"] = math.inf if cert.cusp else 0.0
     tolerances["speed_floor"] = 0.0
     if pw.n_segments > 1:
@@ -223,15 +227,37 @@ def _verify(curve: PiecewiseBezier | BSpline, task: PlanTask, continuity: str,
         v["start_curvature"] = abs(k0 - task.start_curvature)
         v["end_curvature"] = abs(k1)
         tolerances["start_curvature"] = tolerances["end_curvature"] = 1e-6 / task.min_radius_m
-        cr = metrics.certified_max_curvature_rate(pw)
-        rate = cr.upper_per_m2
+        rate = _certified_rate(pw, sigma)
         v["sharpness"] = max(0.0, rate - sigma)
-        tolerances["sharpness"] = SHARPNESS_REL_TOL * sigma
+        tolerances["sharpness"] = 0.0
     length = metrics.length(pw)
     v["length_bound"] = max(0.0, lower_bound - length)
     tolerances["length_bound"] = 1e-6 * lower_bound
     failed = [k for k, val in v.items() if not val <= tolerances[k]]
     return _Check(v, failed, length, radius, rate, sdeg, edeg)
+
+
+def _certified_radius(pw: PiecewiseBezier, r_min: float) -> metrics.CertifiedRadius:
+    """The radius certificate, refined when its gap cannot decide against ``r_min``.
+
+    The first certificate stops within ``RADIUS_REL_TOL`` of an attained radius; when R_min
+    lies inside that gap a finer run decides whether the curve really meets it.
+    """
+    cert = metrics.certified_min_radius(pw, rel_tol=RADIUS_REL_TOL)
+    if not cert.cusp and cert.lower_m < r_min <= cert.upper_m:
+        fine = metrics.certified_min_radius(pw, rel_tol=_FINE_REL_TOL, at_least=r_min)
+        if fine.lower_m > cert.lower_m:  # both are rigorous: keep the tighter
+            cert = replace(cert, lower_m=fine.lower_m)
+    return cert
+
+
+def _certified_rate(pw: PiecewiseBezier, sigma: float) -> float:
+    """Certified upper bound on |dκ/ds| (inf at a cusp), refined when it cannot decide."""
+    cert = metrics.certified_max_curvature_rate(pw)
+    if not cert.cusp and cert.lower_per_m2 <= sigma < cert.upper_per_m2:
+        fine = metrics.certified_max_curvature_rate(pw, rel_tol=_FINE_REL_TOL, at_most=sigma)
+        return min(cert.upper_per_m2, fine.upper_per_m2)  # both are rigorous
+    return cert.upper_per_m2
 
 
 # ------------------------------------------------------------------------ seeds
@@ -594,11 +620,13 @@ def _plan_at_origin(task: PlanTask, settings: PlanSettings) -> PlanResult:
 
 
 def _success_reason(settings: PlanSettings, c: _Check, lower: float, r_min: float) -> str:
-    extra = (f", certified |dκ/ds| <= {c.rate:.4f} 1/m²"
+    # bounds are rounded outwards, so the printed claim is as true as the certificate
+    extra = (f", certified |dκ/ds| <= {math.ceil(c.rate * 1e4) / 1e4:.4f} 1/m²"
              if settings.continuity == "g2" else "")
     return (f"{settings.model}/{settings.continuity}: {c.length:.2f} m "
             f"({100 * (c.length / lower - 1):.2f} % above the Dubins bound {lower:.2f} m), "
-            f"certified R >= {c.radius:.3f} m (R_min {r_min:g} m){extra}.")
+            f"certified R >= {math.floor(c.radius * 1e3) / 1e3:.3f} m (R_min {r_min:g} m)"
+            f"{extra}.")
 
 
 def _diagnose(prob: PlanningProblem, task: PlanTask, settings: PlanSettings, x0: np.ndarray,

@@ -10,6 +10,7 @@ task gives the same length and certified radius.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -24,7 +25,8 @@ from tests.hardening.conftest import scaled
 
 STATUSES = {"solved", "acceptable", "infeasible", "solver_failed", "verification_failed",
             "invalid_task"}
-RADIUS_REL_TOL = 1e-4
+CERT_REL_TOL = 1e-8
+"""Gap of the independent certificates here; the bounds themselves are checked exactly."""
 GOAL = (0.0, 50.0)
 LENGTH_SPREAD = 1e-3
 """Relative length difference tolerated between plans of rigidly moved copies of a task."""
@@ -49,16 +51,36 @@ def _wrap_deg(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
-    """The contract of a PlanResult; for a success, every certificate recomputed here."""
+def check_contract(settings: PlanSettings, res: PlanResult) -> None:
+    """What every PlanResult promises, success or not."""
     assert res.status in STATUSES, res.status
     assert res.success == (res.status in ("solved", "acceptable"))
     assert res.reason and isinstance(res.reason, str)
     assert (res.model, res.continuity) == (settings.model, settings.continuity)
-    if not res.success:
-        with pytest.raises(RuntimeError, match=res.status):
-            res.raise_for_status()
-        return
+
+
+def check_failure(settings: PlanSettings, res: PlanResult) -> None:
+    """A failure: a known status, and a strict caller gets it as an error."""
+    check_contract(settings, res)
+    assert not res.success
+    with pytest.raises(RuntimeError, match=res.status):
+        res.raise_for_status()
+
+
+def check_infeasible(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
+    """An honest ``infeasible``: the reason names the model's best radius, below R_min."""
+    check_failure(settings, res)
+    assert res.status == "infeasible", res.reason
+    best = re.search(r"(?:largest radius it certifies under them is about|certified radius "
+                     r"is) ([0-9.]+) m", res.reason)
+    assert best, res.reason
+    assert float(best.group(1)) < task.min_radius_m + 0.005, res.reason
+
+
+def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
+    """A success, with every certificate recomputed here (fails on any failure status)."""
+    check_contract(settings, res)
+    assert res.success, f"{res.status}: {res.reason}"
     curve = res.curve
     assert curve is not None
     r_min = task.min_radius_m
@@ -75,9 +97,10 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
     end_err = _wrap_deg(end_deg - math.degrees(task.goal_heading_rad))
     assert abs(end_err) <= math.degrees(task.heading_tolerance_rad) + 1e-4
     # the radius over the whole curve, no cusp
-    cert = metrics.certified_min_radius(curve, rel_tol=RADIUS_REL_TOL)
+    cert = metrics.certified_min_radius(curve, rel_tol=CERT_REL_TOL, at_least=r_min)
     assert not cert.cusp
-    assert cert.lower_m >= r_min * (1.0 - RADIUS_REL_TOL)
+    assert cert.lower_m >= r_min  # exactly: no slack below the bound
+    assert res.min_radius_m >= r_min
     assert res.min_radius_m <= cert.upper_m * (1.0 + 1e-9)  # the reported R is really attained
     # joints: C0 and G1 everywhere; G2 when asked for
     if pw.n_segments > 1:
@@ -90,8 +113,9 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
         k0 = float(metrics.curvature(pw, 0.0))
         k1 = float(metrics.curvature(pw, float(pw.n_segments)))
         assert abs(k0 - task.start_curvature) <= 1e-5 / r_min and abs(k1) <= 1e-5 / r_min
-        rate = metrics.certified_max_curvature_rate(curve)
-        assert rate.upper_per_m2 <= settings.sharpness_per_m2 * (1.0 + 3e-3)
+        sigma = settings.sharpness_per_m2
+        rate = metrics.certified_max_curvature_rate(curve, CERT_REL_TOL, at_most=sigma)
+        assert rate.upper_per_m2 <= sigma and res.max_sharpness_per_m2 <= sigma
     # length: no path with this radius reaching this end pose can be shorter than Dubins'
     length = metrics.length(curve)
     assert length == pytest.approx(res.length_m, rel=1e-9)
@@ -106,7 +130,37 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
     assert res.length_ratio == pytest.approx(length / bound.total_length, rel=1e-9)
 
 
+def check_outcome(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
+    """Where a model may fail: a certified success, or an honest ``infeasible``."""
+    if res.success:
+        check_result(task, settings, res)
+    else:
+        check_infeasible(task, settings, res)
+
+
 # ----------------------------------------------------------------- over the envelope
+
+
+def envelope_tasks(n: int, seed: int = 2024) -> list[PlanTask]:
+    """The README's envelope tasks (``bench_planner.py --envelope N`` draws the same ones)."""
+    from vehicle.params import VehicleParams
+
+    wheelbase = VehicleParams().tractor_wheelbase_m
+    rng = np.random.default_rng(seed)
+    tasks = []
+    for i in range(n):
+        x, y = rng.uniform(-15, -5), rng.uniform(5, 15)
+        h, r, steer = rng.uniform(0, 30), rng.uniform(12, 20), rng.uniform(0, 5)
+        tol = 5.0 if i % 3 == 0 else 0.0
+        tasks.append(PlanTask.from_degrees((x, y), h, GOAL, 90.0, tol,
+                                           math.tan(math.radians(steer)) / wheelbase, r))
+    return tasks
+
+
+def test_default_planner_solves_the_whole_readme_envelope():
+    # the README's "30/30 deterministic tasks over the envelope", as a test
+    for task in envelope_tasks(30):
+        check_result(task, G2, plan(task, G2))
 
 
 @scaled(30)
@@ -116,7 +170,7 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
 @example(-15.0, 15.0, 0.0, 12.0, 5.0)
 def test_hybrid_g1_plans_pass_independent_checks(x, y, heading, r_min, tol):
     task = _task(x, y, heading, r_min, tol)
-    check_result(task, G1, plan(task, G1))
+    check_outcome(task, G1, plan(task, G1))
 
 
 @scaled(8)
@@ -127,7 +181,34 @@ def test_every_model_returns_a_known_status_and_honest_successes(model, x, y, he
                                                                  tol):
     settings = PlanSettings(model=model[0], continuity=model[1])
     task = _task(x, y, heading, r_min, tol)
-    check_result(task, settings, plan(task, settings))
+    res = plan(task, settings)
+    if res.success:  # where these models must succeed: test_readme_model_claims
+        check_result(task, settings, res)
+    else:
+        check_failure(settings, res)
+
+
+@pytest.mark.parametrize(("model", "heading", "length"), [
+    ("bspline", 0, 49.20), ("bspline", 10, 46.33), ("bspline", 20, 44.25),
+    ("bspline", 30, 42.99), ("cubic", 20, 44.80), ("cubic", 30, 43.07),
+    ("hybrid", 0, 49.20), ("hybrid", 10, 46.31), ("hybrid", 20, 44.24), ("hybrid", 30, 42.83),
+])
+def test_readme_model_claims(model, heading, length):
+    # the README's lengths of the g1 models on the paper task (goal exactly 90°)
+    settings = PlanSettings(model=model, continuity="g1")
+    task = _task(-10.0, 10.0, heading, 15.0)
+    res = plan(task, settings)
+    check_result(task, settings, res)
+    assert res.length_m == pytest.approx(length, abs=0.006)
+
+
+@pytest.mark.parametrize("heading", [0, 10])
+def test_readme_cubic_cannot_reach_r_min_at_small_headings(heading):
+    # README: the best cubic reaches R 9.78 m at 0° and 10° (the paper's own maximum)
+    settings = PlanSettings(model="cubic", continuity="g1")
+    task = _task(-10.0, 10.0, heading, 15.0)
+    res = plan(task, settings)
+    check_infeasible(task, settings, res)
 
 
 @scaled(15)
@@ -209,11 +290,11 @@ def check_rigid_motion(settings: PlanSettings, x: float, y: float, heading: floa
     task, base = _base(x, y, heading, r_min, settings)
     moved = transformed(task, angle, dx, dy, mirror)
     res = plan(moved, settings)
-    check_result(moved, settings, res)
+    check_outcome(moved, settings, res)
     # what the model cannot do here it cannot do anywhere else either
     assert res.success == base.success, (base.reason, res.reason)
     if not base.success:
-        return
+        return  # both failures were checked as honest infeasibility above
     if base.length_ratio > LOOP_RATIO:
         # the cubic–quadratic–cubic far above Dubins (the loop words RLR/LRL): its local
         # optima there depend on the frame; equality is pinned by the strict xfail below
@@ -221,7 +302,7 @@ def check_rigid_motion(settings: PlanSettings, x: float, y: float, heading: floa
         return
     # Not bit-equal: the NLP's iterates depend on the frame, and a shift of a metre can tip
     # IPOPT into a neighbouring local optimum (found: 48.3296 m vs 48.3492 m, both certified,
-    # example below). The radius sits anywhere in [R_min(1 - 1e-4), R_min(1 + 2e-4)].
+    # example below). The radius sits anywhere in [R_min, R_min(1 + 2e-4)].
     assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
     assert res.min_radius_m == pytest.approx(base.min_radius_m, rel=5e-4)
     assert res.lower_bound_length_m == pytest.approx(base.lower_bound_length_m, rel=1e-9)

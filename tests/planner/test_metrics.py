@@ -328,3 +328,23 @@ def test_short_piece_far_away_certifies_as_tightly_as_at_the_origin() -> None:
     far = certified_max_curvature_rate(Bezier(q + np.array([-10.0, 50.0])))
     assert far.upper_per_m2 <= near.upper_per_m2 * (1 + 2e-3)
     assert far.upper_per_m2 >= max_curvature_rate(Bezier(q + np.array([-10.0, 50.0])))
+
+
+
+def test_certificate_decides_a_radius_inside_its_gap() -> None:
+    h = hybrid_paper(*HYB)  # minimum radius 15.34335 m
+    plain = certified_min_radius(h, rel_tol=1e-4)
+    assert plain.lower_m < 15.3433 < plain.upper_m  # the plain run cannot decide it
+    proven = certified_min_radius(h, rel_tol=1e-8, at_least=15.3433)
+    assert proven.lower_m >= 15.3433 and not proven.cusp
+    # never proves what is false
+    assert certified_min_radius(h, rel_tol=1e-8, at_least=15.3434).lower_m < 15.3434
+
+
+def test_rate_certificate_decides_a_bound_inside_its_gap() -> None:
+    h = hybrid_paper(*HYB)  # max |dκ/ds| 0.01636226 1/m²
+    plain = certified_max_curvature_rate(h)
+    assert plain.lower_per_m2 < 0.0163623 < plain.upper_per_m2
+    proven = certified_max_curvature_rate(h, rel_tol=1e-8, at_most=0.0163623)
+    assert proven.upper_per_m2 <= 0.0163623
+    assert certified_max_curvature_rate(h, rel_tol=1e-8, at_most=0.0163622).upper_per_m2 > 0.0163622

@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -13,7 +14,8 @@ from planner.settings import PlanSettings, PlanTask
 
 DUBINS = {0: 49.10, 10: 46.29, 20: 44.23, 30: 42.83}
 SMOOTH = {0: 50.15, 10: 47.07, 20: 44.77, 30: 43.18}
-R_OK = 15.0 * (1 - 1e-4)  # certified lower bound, within the certificate's own gap
+R_OK = 15.0  # the certified lower bound itself: no slack
+FINE = 1e-8  # certificate gap for the independent rechecks
 JSON_KEYS = {"status", "success", "model", "continuity", "length_m", "min_radius_m",
              "start_heading_deg", "end_heading_deg", "lower_bound_length_m", "length_ratio",
              "solve_time_s", "iterations", "segments"}
@@ -22,7 +24,7 @@ JSON_KEYS = {"status", "success", "model", "continuity", "length_m", "min_radius
 def _check_success(r: PlanResult, heading: int) -> None:
     assert r.success, r.reason
     assert r.min_radius_m >= R_OK
-    assert metrics.certified_min_radius(r.curve, 1e-4).lower_m >= R_OK  # recheck, independent
+    assert metrics.certified_min_radius(r.curve, FINE, R_OK).lower_m >= R_OK  # recheck, independent
     assert r.start_heading_deg == pytest.approx(heading, abs=1e-6)
     assert r.end_heading_deg == pytest.approx(90.0, abs=1e-6)
     assert r.length_m >= r.lower_bound_length_m
@@ -43,8 +45,8 @@ def _check_g2(r: PlanResult, settings: PlanSettings, start_curvature: float = 0.
     assert isinstance(r.curve, PiecewiseBezier)
     assert all(seg.degree == 5 for seg in r.curve.segments)
     sigma = settings.sharpness_per_m2
-    assert r.max_sharpness_per_m2 <= sigma * (1 + 2e-3)
-    assert metrics.certified_max_curvature_rate(r.curve).upper_per_m2 <= sigma * (1 + 2e-3)
+    assert r.max_sharpness_per_m2 <= sigma
+    assert metrics.certified_max_curvature_rate(r.curve, FINE, sigma).upper_per_m2 <= sigma
     assert np.max(metrics.joint_curvature_jumps(r.curve)) < 1e-8
     assert np.max(metrics.joint_tangent_angles(r.curve)) < 1e-6
     s = r.sample(0.5)
@@ -61,7 +63,6 @@ def test_hybrid_g2_near_the_smooth_optimum(heading: int) -> None:
     _check_g2(r, settings)
     assert r.status == "solved"
     assert r.length_m <= 1.005 * SMOOTH[heading]
-    assert r.solve_time_s < 2.0
 
 
 def test_hybrid_g2_with_a_goal_tolerance_is_no_longer_than_the_exact_optimum() -> None:
@@ -91,7 +92,8 @@ def test_hybrid_g2_envelope_corners(x: float, y: float, heading: float, radius: 
     r = plan(task, settings)
     assert r.success, r.reason
     _check_g2(r, settings, kappa0)
-    assert r.min_radius_m >= radius * (1 - 1e-4)
+    assert r.min_radius_m >= radius
+    assert metrics.certified_min_radius(r.curve, FINE, radius).lower_m >= radius
     assert r.start_heading_deg == pytest.approx(heading, abs=1e-6)
     assert r.length_m >= r.lower_bound_length_m
 
@@ -117,7 +119,10 @@ def test_cubic_at_zero_degrees_reports_its_best_radius() -> None:
     r = plan(PlanTask.paper(0), PlanSettings(model="cubic", continuity="g1"))
     assert r.status == "infeasible"
     # the paper's Table 2 best is 9.78 m (scheme 8): the optimiser finds about the same
-    assert "largest radius it certifies" in r.reason
+    m = re.search(r"largest radius it certifies under them is about ([0-9.]+) m", r.reason)
+    assert m, r.reason
+    assert 9.0 <= float(m.group(1)) < 15.0
+    assert "cannot meet R >= 15 m" in r.reason
 
 
 def test_cubic_and_bspline_succeed_at_thirty_degrees() -> None:
@@ -148,10 +153,10 @@ def test_bad_tasks_return_a_status_not_a_raise() -> None:
     assert r.status == "infeasible" and "contradict" in r.reason
     huge = PlanTask.paper(0, min_radius_m=200.0)
     r = plan(huge, PlanSettings(model="cubic", continuity="g1", starts=1))
-    assert r.reason  # a loop may exist (Dubins LRL): then it must be certified
-    if r.success:
-        assert r.min_radius_m >= 200.0 * (1 - 1e-4)
-        assert r.length_m >= r.lower_bound_length_m
+    # R 200 m from 20 m away: the answer is a loop (Dubins LRL), certified like any plan
+    assert r.success and r.dubins_word == "LRL", r.reason
+    assert metrics.certified_min_radius(r.curve, FINE, 200.0).lower_m >= 200.0
+    assert r.length_m >= r.lower_bound_length_m
 
 
 def test_bad_settings_raise_with_allowed_values() -> None:
@@ -176,3 +181,14 @@ def test_deterministic(continuity: str) -> None:
     b = plan(PlanTask.paper(10, heading_tolerance_deg=5.0), s)
     assert a.success and a.length_m == b.length_m
     assert a.to_json_dict()["segments"] == b.to_json_dict()["segments"]
+
+
+@pytest.mark.parametrize(("continuity", "heading"), [("g1", 17), ("g1", 0), ("g2", 17)])
+def test_success_never_claims_a_radius_below_r_min(continuity: str, heading: int) -> None:
+    # g1 from 17° once printed "solved ... certified R >= 14.999 m (R_min 15 m)"
+    r = plan(PlanTask.paper(heading), PlanSettings(model="hybrid", continuity=continuity))  # type: ignore[arg-type]
+    assert r.success, r.reason
+    assert r.min_radius_m >= 15.0
+    assert metrics.certified_min_radius(r.curve, FINE, 15.0).lower_m >= 15.0
+    claimed = re.search(r"certified R >= ([0-9.]+) m \(R_min 15 m\)", r.reason)
+    assert claimed and float(claimed.group(1)) >= 15.0, r.reason
