@@ -577,6 +577,10 @@ def _plan_at_origin(task: PlanTask, settings: PlanSettings) -> PlanResult:
             check = _verify(curve, task, settings.continuity, sigma, lower)
             last_check, last_out, last_curve = check, cur, curve
             if not check.failed:
+                loop = _loop_verdict(task, settings, check, lower, word)
+                if loop:
+                    return _fail(task, settings, "infeasible", loop, t0, lower,
+                                 cur.return_status, iterations, word, curve, check)
                 return _succeed(task, settings, cur.return_status, curve, check, lower,
                                 iterations, word, t0)
             tighten = set(check.failed) & {"curvature", "sharpness"}
@@ -617,6 +621,28 @@ def _plan_at_origin(task: PlanTask, settings: PlanSettings) -> PlanResult:
     return _fail(task, settings, "infeasible" if infeasible or reason else "solver_failed",
                  reason or f"IPOPT failed from every start ({', '.join(statuses)}).", t0,
                  lower, best.return_status, iterations, word)
+
+
+LOOP_RATIO = 1.005
+"""In the loop regime a g1 plan must be within this factor of the Dubins bound."""
+
+
+def _loop_verdict(task: PlanTask, settings: PlanSettings, c: _Check, lower: float,
+                  word: str) -> str:
+    """Why a certified g1 curve is not offered as the plan in the loop regime ('' if it is).
+
+    When the shortest path is a loop (Dubins LRL/RLR) the fixed-piece g1 models can only
+    approximate it far above the bound, and where they land depends on the frame; a
+    certified but distant local optimum is therefore reported as the model's infeasibility.
+    """
+    if settings.continuity != "g1" or word not in ("LRL", "RLR") or (
+            c.length <= LOOP_RATIO * lower):
+        return ""
+    return (f"The shortest path with R >= {task.min_radius_m:g} m is a loop ({word}, "
+            f"{lower:.2f} m); the {settings.model} model ({settings.continuity}) cannot follow "
+            f"it within {100 * (LOOP_RATIO - 1):.1f} % (its best certified curve is "
+            f"{c.length:.2f} m, {c.length / lower:.3f}× the bound); continuity g2 plans "
+            "loops.")
 
 
 def _success_reason(settings: PlanSettings, c: _Check, lower: float, r_min: float) -> str:

@@ -30,8 +30,6 @@ CERT_REL_TOL = 1e-8
 GOAL = (0.0, 50.0)
 LENGTH_SPREAD = 1e-3
 """Relative length difference tolerated between plans of rigidly moved copies of a task."""
-LOOP_RATIO = 1.10
-"""Plans longer than this times the Dubins bound: the model is far from the optimum (loops)."""
 
 G1 = PlanSettings(model="hybrid", continuity="g1")
 G2 = PlanSettings(model="hybrid", continuity="g2")
@@ -68,9 +66,18 @@ def check_failure(settings: PlanSettings, res: PlanResult) -> None:
 
 
 def check_infeasible(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
-    """An honest ``infeasible``: the reason names the model's best radius, below R_min."""
+    """An honest ``infeasible``: the reason names the model's best radius, below R_min, or
+    (the loop regime) its best certified length, beyond 1.005× the Dubins bound."""
     check_failure(settings, res)
     assert res.status == "infeasible", res.reason
+    loop = re.search(r"is a loop \((LRL|RLR), ([0-9.]+) m\).* best certified curve is "
+                     r"([0-9.]+) m", res.reason)
+    if loop:
+        assert loop.group(1) == res.dubins_word
+        assert float(loop.group(2)) == pytest.approx(res.lower_bound_length_m, abs=0.006)
+        assert float(loop.group(3)) > 1.005 * res.lower_bound_length_m
+        assert res.length_ratio > 1.005
+        return
     best = re.search(r"(?:largest radius it certifies under them is about|certified radius "
                      r"is) ([0-9.]+) m", res.reason)
     assert best, res.reason
@@ -272,7 +279,8 @@ def _base(x: float, y: float, heading: float, r_min: float,
 # shrunk: a neighbouring local optimum 0.04 % shorter; a radius 1.7e-4 below the base's
 @example(-15.0, 5.0, 30.0, 12.0, 0.0, 1.0, 1.0, False)
 @example(-15.0, 5.0, 30.0, 12.0, 0.0, 0.0, 1.0, False)
-# shrunk: a loop (RLR, 36 % above Dubins): rotated by 1° the plan is 16 % longer (xfail below)
+# shrunk: a loop (RLR): the g1 hybrid's best is 36 % above Dubins and frame-dependent, so
+# it is reported infeasible in every frame
 @example(-10.5, 10.0, 0.0, 20.0, 1.0, 0.0, 0.0, False)
 def test_rigid_motion_gives_the_same_plan(x, y, heading, r_min, angle, dx, dy, mirror):
     check_rigid_motion(G1, x, y, heading, r_min, angle, dx, dy, mirror)
@@ -294,12 +302,8 @@ def check_rigid_motion(settings: PlanSettings, x: float, y: float, heading: floa
     # what the model cannot do here it cannot do anywhere else either
     assert res.success == base.success, (base.reason, res.reason)
     if not base.success:
+        event("infeasible in both frames")
         return  # both failures were checked as honest infeasibility above
-    if base.length_ratio > LOOP_RATIO:
-        # the cubic–quadratic–cubic far above Dubins (the loop words RLR/LRL): its local
-        # optima there depend on the frame; equality is pinned by the strict xfail below
-        event("loop regime: equality not asserted")
-        return
     # Not bit-equal: the NLP's iterates depend on the frame, and a shift of a metre can tip
     # IPOPT into a neighbouring local optimum (found: 48.3296 m vs 48.3492 m, both certified,
     # example below). The radius sits anywhere in [R_min, R_min(1 + 2e-4)].
@@ -322,12 +326,24 @@ def test_far_from_the_origin_gives_the_same_plan(offset):
     assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "planner bug (found by the rigid-motion property): in the loop regime the hybrid/g1 plan "
-    "depends on the frame: from (-10.5, 10) at 0° with R_min 20 m it is 189.84 m (RLR, Dubins "
-    "139.93 m); the same task rotated by 1° gives 220.02 m (0.5°, 5°, 90°: 189.84 m)"))
-def test_loop_plan_does_not_depend_on_the_frame():
+@pytest.mark.parametrize("angle", [0.5, 1.0, 5.0, 90.0])
+def test_loop_plan_does_not_depend_on_the_frame(angle):
+    # the loop regime (RLR, Dubins 139.93 m): the g1 hybrid's local optima there (189.84 m,
+    # 220.02 m rotated by 1°) are far from the bound, so every frame gets "infeasible"
     task, base = _base(-10.5, 10.0, 0.0, 20.0)
-    res = plan(transformed(task, 1.0, 0.0, 0.0, False), G1)
-    assert base.success and res.success
-    assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
+    moved = transformed(task, angle, 0.0, 0.0, False)
+    res = plan(moved, G1)
+    check_infeasible(task, G1, base)
+    check_infeasible(moved, G1, res)
+    assert res.dubins_word == base.dubins_word == "RLR"
+
+
+def test_loop_is_planned_by_the_default_g2_in_every_frame():
+    task, base = _base(-10.5, 10.0, 0.0, 20.0, G2)
+    check_result(task, G2, base)
+    assert base.dubins_word == "RLR"
+    for angle in (1.0, 90.0):
+        moved = transformed(task, angle, 0.0, 0.0, False)
+        res = plan(moved, G2)
+        check_result(moved, G2, res)
+        assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)

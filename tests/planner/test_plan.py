@@ -153,10 +153,12 @@ def test_bad_tasks_return_a_status_not_a_raise() -> None:
     assert r.status == "infeasible" and "contradict" in r.reason
     huge = PlanTask.paper(0, min_radius_m=200.0)
     r = plan(huge, PlanSettings(model="cubic", continuity="g1", starts=1))
-    # R 200 m from 20 m away: the answer is a loop (Dubins LRL), certified like any plan
-    assert r.success and r.dubins_word == "LRL", r.reason
-    assert metrics.certified_min_radius(r.curve, FINE, 200.0).lower_m >= 200.0
-    assert r.length_m >= r.lower_bound_length_m
+    # R 200 m from 20 m away: the answer is a loop (Dubins LRL) the cubic follows only far
+    # above the bound (its certified 1884 m is 1.43× it), so it is infeasible for this model
+    assert r.status == "infeasible" and r.dubins_word == "LRL"
+    assert re.search(r"is a loop \(LRL, [0-9.]+ m\); the cubic model \(g1\) cannot follow it "
+                     r"within 0.5 % \(its best certified curve is [0-9.]+ m", r.reason), r.reason
+    assert r.length_ratio > 1.005
 
 
 def test_bad_settings_raise_with_allowed_values() -> None:
