@@ -105,8 +105,8 @@ class DoMpcTracker:
         mpc.bounds["upper", "_x", "delta"] = dmax
         mpc.bounds["lower", "_u", "delta_dot"] = -rate
         mpc.bounds["upper", "_u", "delta_dot"] = rate
-        vmax = ((params.forward_speed_mps if phase != "reverse" else params.reverse_speed_mps)
-                * (1 + settings.speed_margin))
+        fwd, rev = settings.speed_limits_mps(params)  # semipark's own hard bounds
+        vmax = fwd if phase != "reverse" else rev
         mpc.bounds["lower", "_u", "v"] = 0.0 if phase != "reverse" else -vmax
         mpc.bounds["upper", "_u", "v"] = vmax if phase != "reverse" else 0.0
         hmax = math.radians(params.max_hitch_deg)

@@ -12,6 +12,7 @@ import numpy as np
 from matplotlib import animation
 from matplotlib.figure import Figure
 
+from scenarios import convert
 from scenarios.figures import (
     TRACTOR_COLOUR,
     TRAILER_COLOUR,
@@ -133,8 +134,14 @@ def _phase_spans(ax: Any, result: TrackResult) -> None:
                        label=name)
 
 
-def figure_time_series(result: TrackResult, params: VehicleParams) -> Figure:
-    """Hitch angle, steering angle and rate, and speed against time, limits dashed."""
+def figure_time_series(result: TrackResult, params: VehicleParams,
+                       speed_limits: tuple[float, float] | None = None) -> Figure:
+    """Hitch angle, steering angle and rate, and speed against time, limits dashed.
+
+    ``speed_limits``: the (forward, reverse) limits the controller kept [m/s]
+    (:meth:`tracker.settings.TrackerSettings.speed_limits_mps`; default the vehicle's).
+    """
+    fwd, rev = speed_limits or (params.forward_speed_mps, params.reverse_speed_mps)
     fig, axes = new_figure(4, 1, figsize=(8, 9), sharex=True)
     t, tu = result.t, result.t[:-1]
     series = [
@@ -142,7 +149,7 @@ def figure_time_series(result: TrackResult, params: VehicleParams) -> Figure:
         (t, np.degrees(result.state[:, 4]), "steering angle [deg]", params.max_steer_deg),
         (tu, np.degrees(result.inputs[:, 1]), "steering rate [deg/s]",
          params.max_steer_rate_deg_s),
-        (tu, result.inputs[:, 0], "speed [m/s]", params.forward_speed_mps),
+        (tu, result.inputs[:, 0], "speed [m/s]", fwd),
     ]
     for ax, (x, y, label, limit) in zip(axes, series, strict=True):
         _phase_spans(ax, result)
@@ -151,7 +158,7 @@ def figure_time_series(result: TrackResult, params: VehicleParams) -> Figure:
         else:
             ax.plot(x, y, color="k", linewidth=1.0)
         draw_limit(ax, limit, label="limit")
-        draw_limit(ax, -limit if "speed" not in label else -params.reverse_speed_mps)
+        draw_limit(ax, -limit if "speed" not in label else -rev)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7, ncol=4, loc="upper right")
@@ -199,7 +206,9 @@ def write_figures(out: Path, scenario: Scenario, params: VehicleParams, path: Sa
     return [
         save(figure_scene(scenario, params, path, result), out / "scene.png"),
         save(figure_path_profiles(path, scenario.planner.min_radius_m), out / "path_profiles.png"),
-        save(figure_time_series(result, params), out / "time_series.png"),
+        save(figure_time_series(result, params,
+                                convert.tracker_settings(scenario).speed_limits_mps(params)),
+             out / "time_series.png"),
         save(figure_errors(result, path, scenario, params), out / "tracking_errors.png"),
     ]
 

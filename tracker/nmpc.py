@@ -175,11 +175,9 @@ class NmpcTracker:
         self.max_hitch = math.radians(params.max_hitch_deg if s.max_hitch_deg is None
                                       else s.max_hitch_deg)
         self.accel = params.max_accel_mps2 if s.accel_mps2 is None else s.accel_mps2
-        fwd = params.forward_speed_mps if s.forward_speed_kmh is None else s.forward_speed_kmh / 3.6
-        rev = params.reverse_speed_mps if s.reverse_speed_kmh is None else s.reverse_speed_kmh / 3.6
-        self.speed_limits = {"forward": (0.0, fwd * (1 + s.speed_margin)),
-                             "straighten": (0.0, fwd * (1 + s.speed_margin)),
-                             "reverse": (-rev * (1 + s.speed_margin), 0.0)}
+        fwd, rev = s.speed_limits_mps(params)
+        self.speed_limits = {"forward": (0.0, fwd), "straighten": (0.0, fwd),
+                             "reverse": (-rev, 0.0)}
         self._F = step_function(params, dt, s.rk4_substeps)
         self._F_io = _Buffered(self._F)  # the warm start's tail, in place
         self._build(self._F, N)

@@ -367,10 +367,10 @@ class Reference:
         self.slot = slot
         self.path = path.densified()
         s = self.settings
-        self.forward_speed = (params.forward_speed_mps if s.forward_speed_kmh is None
-                              else s.forward_speed_kmh / 3.6)
-        self.reverse_speed = (params.reverse_speed_mps if s.reverse_speed_kmh is None
-                              else s.reverse_speed_kmh / 3.6)
+        # cruise below the limits, so the controller can catch up without exceeding them
+        fwd, rev = s.speed_limits_mps(params)
+        self.forward_speed = fwd / (1.0 + s.speed_margin)
+        self.reverse_speed = rev / (1.0 + s.speed_margin)
         accel_limit = params.max_accel_mps2 if s.accel_mps2 is None else s.accel_mps2
         self.accel_limit = float(accel_limit)
         self.accel = self.accel_limit * s.reference_accel_fraction

@@ -200,16 +200,18 @@ class TrackerSettings:
     weights: TrackerWeights = field(default_factory=TrackerWeights)
     """Q_p, R_p, Q_t, R_t per phase."""
     forward_speed_kmh: float | None = None
-    """Cruise speed of the forward leg and of straightening (None: the vehicle's)."""
+    """Speed limit of the forward leg and of straightening, kept in closed loop (None: the
+    vehicle's)."""
     reverse_speed_kmh: float | None = None
-    """Cruise speed of the reverse leg (None: the vehicle's)."""
+    """Speed limit of the reverse leg, kept in closed loop (None: the vehicle's)."""
     accel_mps2: float | None = None
     """Acceleration limit of the NMPC's speed input (None: the vehicle's max_accel_mps2)."""
     reference_accel_fraction: float = 0.6
     """The reference speed profile accelerates at this fraction of the limit, leaving the
     controller room to correct."""
-    speed_margin: float = 0.15
-    """The NMPC may exceed the phase's cruise speed by this fraction (to catch up)."""
+    speed_margin: float = 0.0
+    """The reference cruises at the speed limit / (1 + speed_margin), so the NMPC may go this
+    fraction faster than the reference to catch up, never faster than the limit."""
     max_hitch_deg: float | None = None
     """Hard hitch-angle limit of the NMPC (None: the vehicle's max_hitch_deg)."""
     straighten_hitch_deg: float = 1.0
@@ -271,6 +273,15 @@ class TrackerSettings:
                              f"got {type(self.solver_options).__name__}")
         # Frozen means frozen: a read-only copy, so callers cannot mutate it afterwards.
         object.__setattr__(self, "solver_options", MappingProxyType(dict(self.solver_options)))
+
+    def speed_limits_mps(self, params: Any) -> tuple[float, float]:
+        """(forward, reverse) speed limits [m/s] for vehicle ``params``: the hard bounds of
+        the NMPC's speed input (the reference cruises ``1 + speed_margin`` slower)."""
+        fwd = (params.forward_speed_mps if self.forward_speed_kmh is None
+               else self.forward_speed_kmh / 3.6)
+        rev = (params.reverse_speed_mps if self.reverse_speed_kmh is None
+               else self.reverse_speed_kmh / 3.6)
+        return float(fwd), float(rev)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

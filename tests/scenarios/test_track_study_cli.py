@@ -43,6 +43,9 @@ def test_trajectory_csv_has_the_contract_columns(tracked):
     assert {"forward", "straighten", "reverse"} <= phases
     assert rows[-1][7] == ""  # nothing is applied after the final sample
     assert float(rows[-1][0]) > float(rows[1][0])
+    # the scenario's speeds (10 km/h forward, 4 km/h reverse) are limits the truck keeps
+    speeds = [float(r[7]) for r in rows[1:-1]]
+    assert max(speeds) <= 10 / 3.6 and min(speeds) >= -4 / 3.6
 
 
 def test_figures_and_animation_are_written(tracked):
@@ -70,6 +73,11 @@ def test_figure_artists(tracked):
     dashed = [ln for ax in series.axes for ln in ax.get_lines() if ln.get_linestyle() == "--"]
     assert len(series.axes) == 4 and len(dashed) >= 8  # every panel has its limits dashed
     assert all(ax.get_xlabel() in ("", "time [s]") for ax in series.axes)
+    # the speed panel draws the limits the controller kept
+    limited = report.figure_time_series(outcome.tracking, params, (2.5, 1.0))
+    levels = {float(ln.get_ydata()[0]) for ln in limited.axes[-1].get_lines()
+              if ln.get_linestyle() == "--"}
+    assert levels == {2.5, -1.0}
 
 
 def test_track_not_parked_exits_1(tmp_path, capsys):

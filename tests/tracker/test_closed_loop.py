@@ -15,7 +15,7 @@ from tracker.paths import clothoid_path
 from tracker.reference import Reference, Slot
 from tracker.settings import TrackerSettings
 from vehicle.params import VehicleParams
-from vehicle.simulate import Noise, Plant
+from vehicle.simulate import Mismatch, Noise, Plant
 
 
 def _assert_stops_between_phases(result: Any, params: VehicleParams) -> None:
@@ -24,6 +24,19 @@ def _assert_stops_between_phases(result: Any, params: VehicleParams) -> None:
         assert abs(result.inputs[i - 1, 0]) <= 0.01  # at rest when the phase ends
     dv = np.diff(np.concatenate([[0.0], result.inputs[:, 0]]))
     assert np.max(np.abs(dv)) <= params.max_accel_mps2 * 0.1 + 1e-6
+
+
+def _assert_speed_limits(result: Any, params: VehicleParams, settings: TrackerSettings,
+                         cruises: bool = False) -> None:
+    """The configured speeds are limits the truck keeps, in both directions (no margin);
+    ``cruises``: the legs are long enough to reach them, so it drove close to them."""
+    fwd, rev = settings.speed_limits_mps(params)
+    v, phase = result.inputs[:, 0], result.phase
+    ahead = np.isin(phase, ("forward", "straighten"))
+    assert np.all(v[ahead] <= fwd) and np.all(v[ahead] >= 0.0)
+    assert np.all(v[phase == "reverse"] >= -rev) and np.all(v[phase == "reverse"] <= 0.0)
+    if cruises:
+        assert np.max(v) > 0.9 * fwd and np.min(v) < -0.9 * rev
 
 
 def test_paper_scenario_is_parked_with_ipopt(params: VehicleParams,
@@ -48,6 +61,7 @@ def test_paper_scenario_is_parked_with_ipopt(params: VehicleParams,
     assert m.min_wall_clearance_m > 0.0
     assert m.fallbacks == 0
     _assert_stops_between_phases(result, params)
+    _assert_speed_limits(result, params, ipopt_tracker.settings, cruises=True)
     # Per-step records line up.
     n = len(result.t) - 1
     assert result.state.shape == (n + 1, 5) and result.inputs.shape == (n, 2)
@@ -68,6 +82,22 @@ def test_short_manoeuvre_is_parked_with_rti(params: VehicleParams,
     assert abs(m.final_lateral_error_m) <= 0.05 and abs(m.final_heading_error_deg) <= 0.3
     assert abs(m.final_stop_error_m) <= 0.05
     assert np.all(result.iterations[1:] >= 1)
+    _assert_speed_limits(result, params, settings)
+
+
+def test_speed_limits_hold_with_mismatch_and_noise(params: VehicleParams) -> None:
+    # a longer trailer and sensor noise: the controller lags and wants to catch up
+    slot = Slot(0.0, 0.0, 90.0, 3.6, 6.0)
+    path = straight_path(0.3, 20.0, 92.0, 12.0)
+    settings = TrackerSettings(solver="rti", straighten_max_distance_m=6.0,
+                               forward_speed_kmh=8.0, reverse_speed_kmh=3.0)
+    tracker = NmpcTracker(params, settings)
+    ref = Reference(path, slot, params, settings)
+    plant = Plant(params, start_state(path), Mismatch(trailer_wheelbase_scale=1.1),
+                  Noise(position_m=0.02, heading_deg=0.2), seed=3)
+    result = run(ref, tracker, plant, envelope=False)
+    assert result.status == "parked", result.reason
+    _assert_speed_limits(result, params, settings)
 
 
 def _forward_only(params: VehicleParams, tracker: NmpcTracker, **plant_kw: Any) -> Any:
