@@ -11,6 +11,7 @@ result.
     .venv/bin/python benchmarks/bench_nmpc.py                # forward leg, start heading 0°
     .venv/bin/python benchmarks/bench_nmpc.py --phase reverse
     .venv/bin/python benchmarks/bench_nmpc.py --sweep        # full manoeuvre table, 0–30°
+    .venv/bin/python benchmarks/bench_nmpc.py --noisy        # IPOPT's tail: capped vs not
 
 Requires the ``bench`` extra (``pip install -e .[bench]``) for do-mpc.
 """
@@ -270,15 +271,60 @@ def sweep(solvers: tuple[str, ...]) -> None:
                       flush=True)
 
 
+def noisy(repeats: int = 2) -> None:
+    """IPOPT's step-time tail under mismatch and noise: the default (warm steps capped at
+    ``ipopt.max_iter`` iterations) beside the same NMPC uncapped (max_iter 100).
+
+    Both run the full manoeuvre from each start heading on the same seeded plant, one after
+    the other and in alternating order (ABBA over ``repeats``), so machine load falls on
+    both alike; the ratios are the result.
+    """
+    params = VehicleParams()
+    variants = {"uncapped": {"ipopt.max_iter": 100}, "capped": {}}
+    trackers = {k: NmpcTracker(params, TrackerSettings(solver="ipopt", solver_options=o))
+                for k, o in variants.items()}
+    print(f"{'hdg':>3s} {'variant':9s} {'status':8s} {'med_ms':>7s} {'p99_ms':>7s} "
+          f"{'max_ms':>7s} {'it_p99':>6s} {'it_max':>6s} {'capped':>6s} {'fb':>3s} "
+          f"{'lat_m':>7s} {'head°':>7s}")
+    for heading in (0.0, 10.0, 20.0, 30.0):
+        times: dict[str, list[np.ndarray]] = {k: [] for k in variants}
+        for rep in range(repeats):
+            order = list(variants) if rep % 2 == 0 else list(reversed(variants))
+            for name in order:
+                settings = trackers[name].settings
+                reference = Reference(clothoid_path(start=(-10.0, 10.0, heading)), Slot(),
+                                      params, settings)
+                h = math.radians(heading)
+                plant = Plant(params, np.array([-10.0, 10.0, h, h, 0.0]),
+                              mismatch=Mismatch(trailer_wheelbase_scale=1.1),
+                              noise=Noise(position_m=0.02, heading_deg=0.2), seed=int(heading))
+                result = run(reference, trackers[name], plant, envelope=False)
+                t = result.solve_time_s * 1e3
+                times[name].append(t)
+                m, it = result.metrics, result.iterations
+                capped = int(np.sum(result.step_status == "Maximum_Iterations_Exceeded"))
+                print(f"{heading:3.0f} {name:9s} {result.status:8s} {np.median(t):7.2f} "
+                      f"{np.percentile(t, 99):7.2f} {t.max():7.2f} "
+                      f"{np.percentile(it, 99):6.1f} {it.max():6d} {capped:6d} "
+                      f"{m.fallbacks:3d} {m.final_lateral_error_m:7.4f} "
+                      f"{m.final_heading_error_deg:7.3f}", flush=True)
+        p99 = {k: np.mean([np.percentile(t, 99) for t in v]) for k, v in times.items()}
+        print(f"{heading:3.0f} p99 capped / uncapped = {p99['capped'] / p99['uncapped']:.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--heading", type=float, default=0.0, help="start heading [deg]")
     parser.add_argument("--phase", choices=("forward", "reverse"), default="forward")
     parser.add_argument("--sweep", action="store_true", help="full-manoeuvre table instead")
     parser.add_argument("--solvers", default="ipopt,rti", help="for --sweep")
+    parser.add_argument("--noisy", action="store_true",
+                        help="IPOPT's tail under mismatch and noise, capped vs uncapped")
     parser.add_argument("--json", type=Path, default=None, help="write the comparison as JSON")
     args = parser.parse_args()
-    if args.sweep:
+    if args.noisy:
+        noisy()
+    elif args.sweep:
         sweep(tuple(args.solvers.split(",")))
     else:
         summary = compare(args.heading, args.phase)

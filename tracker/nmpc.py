@@ -52,7 +52,10 @@ _IPOPT_DEFAULTS: dict[str, Any] = {
     "ipopt.sb": "yes",
     "print_time": False,
     "calc_lam_p": False,
-    "ipopt.max_iter": 100,
+    # A warm step that has not converged in this many iterations applies its iterate when
+    # it keeps every limit (see _capped_ok): the step-time tail is these long solves. Cold
+    # steps (phase starts) and iterates that break a limit continue towards convergence.
+    "ipopt.max_iter": 10,
     "ipopt.tol": 1e-6,
     "ipopt.acceptable_tol": 1e-4,
     # Warm-started from a nearby solution: start the barrier at about the final accuracy so
@@ -79,6 +82,15 @@ _CASADI_NLPSOL_KEYS = frozenset({
     "bound_consistency", "warn_initial_bounds"})
 """solver_options keys passed to CasADi's nlpsol as they are; all others are IPOPT options."""
 _OK_IPOPT = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_CAPPED = "Maximum_Iterations_Exceeded"
+_CAPPED_MAX_VIOLATION = 1e-6
+"""Largest violation of the initial-state, hitch and acceleration constraints of a capped
+warm iterate that is applied (the input and state bounds hold at every IPOPT iterate)."""
+_CAPPED_MAX_DEFECT = 0.05
+"""... and of its dynamics defects [m, rad]: they only shape the prediction, which the next
+step re-solves from the measured state."""
+_COLD_MAX_ITER = 100
+"""Iterations an IPOPT step that continues past the cap may take in all."""
 _QP_FEAS_TOL = 1e-6
 _QRQP_WARM_MAX_ITER = 50
 """qrqp iterations allowed from a warm active set before the cold solve takes over."""
@@ -137,8 +149,8 @@ class StepResult:
     u: np.ndarray
     """Input to apply over the next step: (v [m/s], δ̇ [rad/s])."""
     success: bool
-    """The solver converged (IPOPT: Solve_Succeeded or Solved_To_Acceptable_Level; RTI: the
-    QP was solved)."""
+    """The solver converged (IPOPT: Solve_Succeeded or Solved_To_Acceptable_Level, or a warm
+    step stopped at the iteration cap at a feasible iterate; RTI: the QP was solved)."""
     status: str
     """The solver's return status (or the reason the step failed)."""
     iterations: int
@@ -504,18 +516,44 @@ class NmpcTracker:
                 args["lam_x0"][:], args["lam_g0"][:] = self._shift_multipliers(*self._lam)
             else:
                 args["lam_x0"][:], args["lam_g0"][:] = 0.0, 0.0
-            io()
-            stats = io.stats()
-            status = str(stats.get("return_status", "unknown"))
-            iters = int(stats.get("iter_count", 0))
-            ok = status in _OK_IPOPT
+            status, iters = self._ipopt_rounds(p, cold)
             sol = io.outputs
+            ok = status in _OK_IPOPT or (status == _CAPPED and self._capped_ok(sol["x"], p))
             if ok:
                 self._lam = (sol["lam_x"].copy(), sol["lam_g"].copy())
             return sol["x"].copy(), ok, status, iters
         if cold:
             return self._rti(guess, p, lbx, ubx, self.settings.rti_warmup_iterations, None)
         return self._rti(guess, p, lbx, ubx, 1, self._lam)
+
+    def _ipopt_rounds(self, p: np.ndarray, cold: bool) -> tuple[str, int]:
+        """Run IPOPT on the loaded inputs. At the iteration cap a warm step whose iterate
+        keeps every limit stops; a cold one, or one that breaks a limit, continues from its
+        iterate (primal and dual), up to ``_COLD_MAX_ITER`` iterations in all."""
+        io = self._ipopt_io
+        iters = 0
+        while True:
+            io()
+            stats = io.stats()
+            status = str(stats.get("return_status", "unknown"))
+            iters += int(stats.get("iter_count", 0))
+            out = io.outputs
+            if status != _CAPPED or iters >= _COLD_MAX_ITER or (
+                    not cold and self._capped_ok(out["x"], p)):
+                return status, iters
+            io.inputs["x0"][:] = out["x"]
+            io.inputs["lam_x0"][:], io.inputs["lam_g0"][:] = out["lam_x"], out["lam_g"]
+
+    def _capped_ok(self, w: np.ndarray, p: np.ndarray) -> bool:
+        """Whether an iterate stopped at the iteration cap keeps every limit (then its first
+        input is applied like a converged one)."""
+        g = np.asarray(self._g_fun(w, p)).ravel()
+        viol = np.maximum(0.0, np.maximum(self._lbg - g, g - self._ubg))
+        for name, rows in self.constraint_groups.items():
+            limit = _CAPPED_MAX_DEFECT if name == "dynamics" else _CAPPED_MAX_VIOLATION
+            if not np.max(viol[rows], initial=0.0) <= limit:
+                return False
+        return True
 
     def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
              iterations: int,

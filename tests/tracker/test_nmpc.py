@@ -13,7 +13,7 @@ from tracker.nmpc import NmpcTracker
 from tracker.paths import clothoid_path
 from tracker.reference import Reference, Slot
 from tracker.settings import TrackerSettings
-from vehicle.kinematics import trailer_axle
+from vehicle.kinematics import step_function, trailer_axle
 from vehicle.params import VehicleParams
 from vehicle.simulate import Plant
 
@@ -116,3 +116,46 @@ def test_reverse_stabilises_the_trailer(solver: str, params: VehicleParams,
     assert m.min_wall_clearance_m > 0.0
     assert np.all(result.inputs[:, 0] <= 1e-9)  # reverse never drives forward
     assert all(result.checks.values())
+
+
+def test_iteration_cap_applies_only_iterates_that_keep_the_limits(
+        params: VehicleParams, monkeypatch: pytest.MonkeyPatch) -> None:
+    # a cap of 2 IPOPT iterations: cold steps still converge, warm ones often stop at it
+    settings = TrackerSettings(solver="ipopt", horizon=15, solver_options={"max_iter": 2})
+    tracker = NmpcTracker(params, settings)
+    path = straight_path(0.0, 0.0, 0.0, 30.0)
+    ref = Reference(path, Slot(x_m=40.0, y_m=0.0, heading_deg=0.0), params, settings)
+    phase = ref.phase("forward", start_state(path, lateral=0.3))
+    x = start_state(path, lateral=0.3)
+    first = tracker.step(x, phase.window(0.0, settings.horizon, settings.dt_s), "forward", 0.0)
+    assert first.success and first.status == "Solve_Succeeded" and first.iterations > 2
+    F = step_function(params, settings.dt_s)
+    applied, v = 0, float(first.u[0])
+    plant = Plant(params, x)
+    step = first
+    for k in range(1, 40):
+        x = plant.step(step.u, settings.dt_s)
+        step = tracker.step(x, phase.window(k * settings.dt_s, settings.horizon,
+                                            settings.dt_s), "forward", v)
+        assert abs(step.u[0] - v) <= tracker.accel * settings.dt_s + 1e-6  # limits kept
+        if step.status == "Maximum_Iterations_Exceeded" and step.success:
+            applied += 1  # its plan keeps the limits, independently rechecked
+            assert not step.fallback
+            xs, us = step.states, step.inputs
+            assert np.max(np.abs(xs[:, 2] - xs[:, 3])) <= tracker.max_hitch
+            defects = [np.max(np.abs(np.asarray(F(xs[i], us[i])).ravel() - xs[i + 1]))
+                       for i in range(len(us))]
+            assert max(defects) <= 0.05
+        v = float(step.u[0])
+    assert applied > 0
+    # an iterate that breaks a limit is never applied: IPOPT continues past the cap
+    monkeypatch.setattr(tracker, "_capped_ok", lambda w, p: False)
+    longest = 0
+    for k in range(40, 60):
+        x = plant.step(step.u, settings.dt_s)
+        step = tracker.step(x, phase.window(k * settings.dt_s, settings.horizon,
+                                            settings.dt_s), "forward", float(step.u[0]))
+        assert step.status != "Maximum_Iterations_Exceeded"
+        assert step.success and not step.fallback
+        longest = max(longest, step.iterations)
+    assert longest > 2  # some steps did go on past the cap
