@@ -31,9 +31,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from tracker import nmpc
 from tracker.closed_loop import run
 from tracker.metrics import point_to_polyline_distance
-from tracker.nmpc import NmpcTracker
+from tracker.nmpc import CAPPED_APPLIED, NmpcTracker
 from tracker.paths import clothoid_path
 from tracker.reference import PhaseReference, Reference, Slot
 from tracker.settings import InputWeights, TrackerSettings
@@ -273,16 +274,20 @@ def sweep(solvers: tuple[str, ...]) -> None:
 
 def noisy(repeats: int = 2) -> None:
     """IPOPT's step-time tail under mismatch and noise: the default (warm steps capped at
-    ``ipopt.max_iter`` iterations) beside the same NMPC uncapped (max_iter 100).
+    10 iterations) beside the same NMPC uncapped (the cap raised to the 100 of max_iter).
 
     Both run the full manoeuvre from each start heading on the same seeded plant, one after
     the other and in alternating order (ABBA over ``repeats``), so machine load falls on
     both alike; the ratios are the result.
     """
     params = VehicleParams()
-    variants = {"uncapped": {"ipopt.max_iter": 100}, "capped": {}}
-    trackers = {k: NmpcTracker(params, TrackerSettings(solver="ipopt", solver_options=o))
-                for k, o in variants.items()}
+    trackers = {"capped": NmpcTracker(params, TrackerSettings(solver="ipopt"))}
+    nmpc._WARM_MAX_ITER = 100  # read when a tracker is built: only this one is uncapped
+    try:
+        trackers["uncapped"] = NmpcTracker(params, TrackerSettings(solver="ipopt"))
+    finally:
+        nmpc._WARM_MAX_ITER = 10
+    variants = ("uncapped", "capped")
     print(f"{'hdg':>3s} {'variant':9s} {'status':8s} {'med_ms':>7s} {'p99_ms':>7s} "
           f"{'max_ms':>7s} {'it_p99':>6s} {'it_max':>6s} {'capped':>6s} {'fb':>3s} "
           f"{'lat_m':>7s} {'head°':>7s}")
@@ -302,7 +307,7 @@ def noisy(repeats: int = 2) -> None:
                 t = result.solve_time_s * 1e3
                 times[name].append(t)
                 m, it = result.metrics, result.iterations
-                capped = int(np.sum(result.step_status == "Maximum_Iterations_Exceeded"))
+                capped = int(np.sum(result.step_status == CAPPED_APPLIED))
                 print(f"{heading:3.0f} {name:9s} {result.status:8s} {np.median(t):7.2f} "
                       f"{np.percentile(t, 99):7.2f} {t.max():7.2f} "
                       f"{np.percentile(it, 99):6.1f} {it.max():6d} {capped:6d} "

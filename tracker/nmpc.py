@@ -52,10 +52,7 @@ _IPOPT_DEFAULTS: dict[str, Any] = {
     "ipopt.sb": "yes",
     "print_time": False,
     "calc_lam_p": False,
-    # A warm step that has not converged in this many iterations applies its iterate when
-    # it keeps every limit (see _capped_ok): the step-time tail is these long solves. Cold
-    # steps (phase starts) and iterates that break a limit continue towards convergence.
-    "ipopt.max_iter": 10,
+    "ipopt.max_iter": 100,
     "ipopt.tol": 1e-6,
     "ipopt.acceptable_tol": 1e-4,
     # Warm-started from a nearby solution: start the barrier at about the final accuracy so
@@ -83,14 +80,19 @@ _CASADI_NLPSOL_KEYS = frozenset({
 """solver_options keys passed to CasADi's nlpsol as they are; all others are IPOPT options."""
 _OK_IPOPT = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _CAPPED = "Maximum_Iterations_Exceeded"
+_WARM_MAX_ITER = 10
+"""Iteration cap of a warm IPOPT step: one that has not converged by then applies its
+iterate when that keeps every limit (see ``_capped_ok``), since the step-time tail is these
+long solves. Cold steps (phase starts) and iterates that break a limit go on, up to
+``ipopt.max_iter`` in all; reaching that is a failed step, as before."""
+CAPPED_APPLIED = "Capped_At_Feasible_Iterate"
+"""Step status of a warm step stopped at the cap whose iterate was applied."""
 _CAPPED_MAX_VIOLATION = 1e-6
 """Largest violation of the initial-state, hitch and acceleration constraints of a capped
 warm iterate that is applied (the input and state bounds hold at every IPOPT iterate)."""
 _CAPPED_MAX_DEFECT = 0.05
 """... and of its dynamics defects [m, rad]: they only shape the prediction, which the next
 step re-solves from the measured state."""
-_COLD_MAX_ITER = 100
-"""Iterations an IPOPT step that continues past the cap may take in all."""
 _QP_FEAS_TOL = 1e-6
 _QRQP_WARM_MAX_ITER = 50
 """qrqp iterations allowed from a warm active set before the cold solve takes over."""
@@ -302,6 +304,9 @@ class NmpcTracker:
                 # Plain IPOPT option names are accepted and prefixed.
                 known = key.startswith("ipopt.") or key in _CASADI_NLPSOL_KEYS
                 merged[key if known else f"ipopt.{key}"] = value
+            # the configured limit counts over all rounds; each round stops at the warm cap
+            self._max_iter = int(merged["ipopt.max_iter"])
+            merged["ipopt.max_iter"] = min(_WARM_MAX_ITER, self._max_iter)
             self._solver = ca.nlpsol("nmpc", "ipopt", {"x": w, "p": p, "f": ca.sumsqr(r), "g": g},
                                      merged)
             # Called through a FunctionBuffer on preallocated arrays: converting numpy
@@ -518,7 +523,7 @@ class NmpcTracker:
                 args["lam_x0"][:], args["lam_g0"][:] = 0.0, 0.0
             status, iters = self._ipopt_rounds(p, cold)
             sol = io.outputs
-            ok = status in _OK_IPOPT or (status == _CAPPED and self._capped_ok(sol["x"], p))
+            ok = status in _OK_IPOPT or status == CAPPED_APPLIED
             if ok:
                 self._lam = (sol["lam_x"].copy(), sol["lam_g"].copy())
             return sol["x"].copy(), ok, status, iters
@@ -527,9 +532,10 @@ class NmpcTracker:
         return self._rti(guess, p, lbx, ubx, 1, self._lam)
 
     def _ipopt_rounds(self, p: np.ndarray, cold: bool) -> tuple[str, int]:
-        """Run IPOPT on the loaded inputs. At the iteration cap a warm step whose iterate
-        keeps every limit stops; a cold one, or one that breaks a limit, continues from its
-        iterate (primal and dual), up to ``_COLD_MAX_ITER`` iterations in all."""
+        """Run IPOPT on the loaded inputs in rounds of ``_WARM_MAX_ITER`` iterations: at the
+        cap a warm step whose iterate keeps every limit stops (``CAPPED_APPLIED``); a cold
+        one, or one that breaks a limit, continues from its iterate (primal and dual) until
+        ``ipopt.max_iter`` iterations in all."""
         io = self._ipopt_io
         iters = 0
         while True:
@@ -538,9 +544,10 @@ class NmpcTracker:
             status = str(stats.get("return_status", "unknown"))
             iters += int(stats.get("iter_count", 0))
             out = io.outputs
-            if status != _CAPPED or iters >= _COLD_MAX_ITER or (
-                    not cold and self._capped_ok(out["x"], p)):
+            if status != _CAPPED or iters >= self._max_iter:
                 return status, iters
+            if not cold and self._capped_ok(out["x"], p):
+                return CAPPED_APPLIED, iters
             io.inputs["x0"][:] = out["x"]
             io.inputs["lam_x0"][:], io.inputs["lam_g0"][:] = out["lam_x"], out["lam_g"]
 

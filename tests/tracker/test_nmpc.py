@@ -120,8 +120,11 @@ def test_reverse_stabilises_the_trailer(solver: str, params: VehicleParams,
 
 def test_iteration_cap_applies_only_iterates_that_keep_the_limits(
         params: VehicleParams, monkeypatch: pytest.MonkeyPatch) -> None:
-    # a cap of 2 IPOPT iterations: cold steps still converge, warm ones often stop at it
-    settings = TrackerSettings(solver="ipopt", horizon=15, solver_options={"max_iter": 2})
+    # a warm cap of 2 IPOPT iterations: cold steps still converge, warm ones often stop at it
+    import tracker.nmpc as nmpc
+
+    monkeypatch.setattr(nmpc, "_WARM_MAX_ITER", 2)
+    settings = TrackerSettings(solver="ipopt", horizon=15)
     tracker = NmpcTracker(params, settings)
     path = straight_path(0.0, 0.0, 0.0, 30.0)
     ref = Reference(path, Slot(x_m=40.0, y_m=0.0, heading_deg=0.0), params, settings)
@@ -138,9 +141,9 @@ def test_iteration_cap_applies_only_iterates_that_keep_the_limits(
         step = tracker.step(x, phase.window(k * settings.dt_s, settings.horizon,
                                             settings.dt_s), "forward", v)
         assert abs(step.u[0] - v) <= tracker.accel * settings.dt_s + 1e-6  # limits kept
-        if step.status == "Maximum_Iterations_Exceeded" and step.success:
+        if step.status == nmpc.CAPPED_APPLIED:
             applied += 1  # its plan keeps the limits, independently rechecked
-            assert not step.fallback
+            assert step.success and not step.fallback and step.iterations >= 2
             xs, us = step.states, step.inputs
             assert np.max(np.abs(xs[:, 2] - xs[:, 3])) <= tracker.max_hitch
             defects = [np.max(np.abs(np.asarray(F(xs[i], us[i])).ravel() - xs[i + 1]))
@@ -155,7 +158,7 @@ def test_iteration_cap_applies_only_iterates_that_keep_the_limits(
         x = plant.step(step.u, settings.dt_s)
         step = tracker.step(x, phase.window(k * settings.dt_s, settings.horizon,
                                             settings.dt_s), "forward", float(step.u[0]))
-        assert step.status != "Maximum_Iterations_Exceeded"
+        assert step.status == "Solve_Succeeded"
         assert step.success and not step.fallback
         longest = max(longest, step.iterations)
     assert longest > 2  # some steps did go on past the cap
