@@ -87,7 +87,8 @@ def _arc(radius: float, length: float = 40.0, ds: float = 0.1) -> SampledPath:
 @scaled(25)
 @given(st.sampled_from(["ipopt", "rti"]), st.floats(12.0, 20.0), st.floats(-0.5, 0.5),
        st.floats(-0.5, 0.5), st.floats(-5.0, 5.0), st.floats(-10.0, 10.0),
-       st.floats(-35.0, 35.0), st.floats(0.0, 3.0))
+       # v_prev up to the forward speed limit: the previous step's input kept it
+       st.floats(-35.0, 35.0), st.floats(0.0, PARAMS.forward_speed_mps))
 # shrunk: a cold RTI step at speed; qrqp reported success on a QP step with
 # |v_0 - v_prev| = 0.138 m/s against the 0.05 m/s bound (now checked, retried with OSQP)
 @example("rti", 12.0, 0.125, 0.0, 0.0, 0.0, 0.0, 0.125)
