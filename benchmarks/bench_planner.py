@@ -162,7 +162,7 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]
             ref = SMOOTH_OPTIMUM[h]
             gap = 100.0 * (res.length_m / ref - 1.0)
             ok = (res.success and res.min_radius_m >= R_OK
-                  and res.max_sharpness_per_m2 <= sigma * (1 + 2e-3)
+                  and res.max_sharpness_per_m2 <= sigma
                   and res.length_m >= res.lower_bound_length_m and gap <= 0.5)
             pieces = len(res.curve.to_bezier().segments) if res.curve is not None else 0
             print(f"{h:>3} {tol:>3.0f} {res.status:8} {_fmt(res.length_m, '.3f'):>7} {ref:>7.2f} "
@@ -170,6 +170,40 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]
                   f"{_fmt(res.min_radius_m, '.3f'):>7} {_fmt(res.max_sharpness_per_m2, '.5f'):>8} "
                   f"{pieces:>6} {res.iterations:>5} {med:>7.3f} {'ok' if ok else 'MISS'}")
     return rows
+
+
+def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
+    """A complete hybrid/g2 plan() beside one solve of its arc-length OCP, interleaved in the
+    same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
+    first start: in the start's frame, from the Dubins word of the bound, smoothed."""
+    from dataclasses import replace
+
+    from planner.dubins import dubins_lower_bound
+    from planner.plan import _ocp_solve
+
+    settings = PlanSettings()
+    print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
+    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} target <= 1.2")
+    for h in headings:
+        task = PlanTask.paper(h)
+        local = replace(task, start_xy=(0.0, 0.0), goal_xy=(task.goal_xy[0] - task.start_xy[0],
+                                                             task.goal_xy[1] - task.start_xy[1]))
+        bound = dubins_lower_bound(local.start_xy, local.start_heading_rad, local.goal_xy,
+                                   local.goal_heading_rad, local.heading_tolerance_rad,
+                                   local.min_radius_m)
+        plan(task, settings)  # build and warm both problems
+        t_ocp, t_plan = [], []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            sol, _ = _ocp_solve(local, settings, bound, settings.sharpness_per_m2,
+                                bound.total_length)
+            t_ocp.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            plan(task, settings)
+            t_plan.append(time.perf_counter() - t)
+        o, q = statistics.median(t_ocp), statistics.median(t_plan)
+        print(f"{h:>3} {1e3 * o:7.1f} {1e3 * q:8.1f} {q / o:6.1f} "
+              f"{'ok' if q <= 1.2 * o and sol.solver_success else 'MISS'}")
 
 
 def envelope(n: int, seed: int = 2024) -> None:
@@ -239,6 +273,7 @@ def main() -> None:
                   f"{check}")
             rows.append(_row(model, cont, h, tol, res, med, gt / med if gt == gt else None))
     rows += g2_table(headings, repeats if args.quick else 5)
+    plan_vs_ocp(headings, repeats if args.quick else 5)
     if args.envelope:
         envelope(args.envelope)
     if args.json:
