@@ -17,7 +17,8 @@ finds no feasible curve either), and the time ratio grid / plan.
 
 The default planner, hybrid g2, gets its own table: goal exactly 90° and 90° ± 5°, beside
 the smooth problem's optimum (a direct optimal-control solution: 50.15, 47.07, 44.77,
-43.18 m), with the gap, the certified radius and sharpness and the median time. With
+43.18 m), with the gap, the certified radius and sharpness and the median time, then a
+complete g2 plan() beside one solve of its arc-length OCP, interleaved (the ratio). With
 ``--envelope N`` it also runs N deterministic random tasks over the envelope users try
 (start x ∈ [-15, -5], y ∈ [5, 15], heading 0–30°, R_min 12–20 m, start steer 0–5°, every
 third with a ±5° goal tolerance) and reports the success rate and times.
