@@ -11,13 +11,14 @@ In the same run, a brute-force grid search at the paper's search ranges:
 * cubic: the paper's virtual arc lengths L1, L2 (P1 on the start ray, P2 on the goal ray)
   on a 1 m grid over [1, 50] m each (2 500 curves).
 
-A grid curve is feasible when its certified radius is >= R_min·(1 - 1e-4); the check is that
+A grid curve is feasible when its certified radius is >= R_min exactly; the check is that
 no feasible grid curve is shorter than plan()'s (when plan() says infeasible: that the grid
 finds no feasible curve either), and the time ratio grid / plan.
 
 The default planner, hybrid g2, gets its own table: goal exactly 90° and 90° ± 5°, beside
 the smooth problem's optimum (a direct optimal-control solution: 50.15, 47.07, 44.77,
-43.18 m), with the gap, the certified radius and sharpness and the median time. With
+43.18 m), with the gap, the certified radius and sharpness and the median time, then a
+complete g2 plan() beside one solve of its arc-length OCP, interleaved (the ratio). With
 ``--envelope N`` it also runs N deterministic random tasks over the envelope users try
 (start x ∈ [-15, -5], y ∈ [5, 15], heading 0–30°, R_min 12–20 m, start steer 0–5°, every
 third with a ±5° goal tolerance) and reports the success rate and times.
@@ -47,7 +48,7 @@ CASES: tuple[tuple[Model, Continuity], ...] = (
     ("quadratic", "g1"), ("cubic", "g1"), ("bspline", "g1"), ("hybrid", "g1"), ("hybrid", "g2"),
 )
 R_MIN = 15.0
-R_OK = R_MIN * (1 - 1e-4)
+R_OK = R_MIN
 QUAD_START_TOL_DEG = 0.25
 
 
@@ -73,7 +74,7 @@ def _certify_best(ctrl: np.ndarray, prefilter: np.ndarray) -> tuple[float, int]:
     best, count = math.inf, 0
     for c in ctrl[prefilter]:
         b = Bezier(c)
-        if metrics.certified_min_radius(b, 1e-4).lower_m >= R_OK:
+        if metrics.certified_min_radius(b, 1e-8, at_least=R_OK).lower_m >= R_OK:
             count += 1
             best = min(best, metrics.length(b))
     return best, count
@@ -162,7 +163,7 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]
             ref = SMOOTH_OPTIMUM[h]
             gap = 100.0 * (res.length_m / ref - 1.0)
             ok = (res.success and res.min_radius_m >= R_OK
-                  and res.max_sharpness_per_m2 <= sigma * (1 + 2e-3)
+                  and res.max_sharpness_per_m2 <= sigma
                   and res.length_m >= res.lower_bound_length_m and gap <= 0.5)
             pieces = len(res.curve.to_bezier().segments) if res.curve is not None else 0
             print(f"{h:>3} {tol:>3.0f} {res.status:8} {_fmt(res.length_m, '.3f'):>7} {ref:>7.2f} "
@@ -170,6 +171,40 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]
                   f"{_fmt(res.min_radius_m, '.3f'):>7} {_fmt(res.max_sharpness_per_m2, '.5f'):>8} "
                   f"{pieces:>6} {res.iterations:>5} {med:>7.3f} {'ok' if ok else 'MISS'}")
     return rows
+
+
+def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
+    """A complete hybrid/g2 plan() beside one solve of its arc-length OCP, interleaved in the
+    same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
+    first start: in the start's frame, from the Dubins word of the bound, smoothed."""
+    from dataclasses import replace
+
+    from planner.dubins import dubins_lower_bound
+    from planner.plan import _ocp_solve
+
+    settings = PlanSettings()
+    print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
+    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} target <= 1.2")
+    for h in headings:
+        task = PlanTask.paper(h)
+        local = replace(task, start_xy=(0.0, 0.0), goal_xy=(task.goal_xy[0] - task.start_xy[0],
+                                                             task.goal_xy[1] - task.start_xy[1]))
+        bound = dubins_lower_bound(local.start_xy, local.start_heading_rad, local.goal_xy,
+                                   local.goal_heading_rad, local.heading_tolerance_rad,
+                                   local.min_radius_m)
+        plan(task, settings)  # build and warm both problems
+        t_ocp, t_plan = [], []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            sol, _ = _ocp_solve(local, settings, bound, settings.sharpness_per_m2,
+                                bound.total_length)
+            t_ocp.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            plan(task, settings)
+            t_plan.append(time.perf_counter() - t)
+        o, q = statistics.median(t_ocp), statistics.median(t_plan)
+        print(f"{h:>3} {1e3 * o:7.1f} {1e3 * q:8.1f} {q / o:6.1f} "
+              f"{'ok' if q <= 1.2 * o and sol.solver_success else 'MISS'}")
 
 
 def envelope(n: int, seed: int = 2024) -> None:
@@ -191,8 +226,8 @@ def envelope(n: int, seed: int = 2024) -> None:
         res = plan(task, settings)
         times.append(time.perf_counter() - t)
         statuses.append(res.status)
-        good = (res.success and res.min_radius_m >= r * (1 - 1e-4)
-                and res.max_sharpness_per_m2 <= settings.sharpness_per_m2 * (1 + 2e-3)
+        good = (res.success and res.min_radius_m >= r
+                and res.max_sharpness_per_m2 <= settings.sharpness_per_m2
                 and res.length_m >= res.lower_bound_length_m)
         ok += good
         if not good:
@@ -239,6 +274,7 @@ def main() -> None:
                   f"{check}")
             rows.append(_row(model, cont, h, tol, res, med, gt / med if gt == gt else None))
     rows += g2_table(headings, repeats if args.quick else 5)
+    plan_vs_ocp(headings, repeats if args.quick else 5)
     if args.envelope:
         envelope(args.envelope)
     if args.json:

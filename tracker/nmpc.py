@@ -79,6 +79,20 @@ _CASADI_NLPSOL_KEYS = frozenset({
     "bound_consistency", "warn_initial_bounds"})
 """solver_options keys passed to CasADi's nlpsol as they are; all others are IPOPT options."""
 _OK_IPOPT = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_CAPPED = "Maximum_Iterations_Exceeded"
+_WARM_MAX_ITER = 10
+"""Iteration cap of a warm IPOPT step: one that has not converged by then applies its
+iterate when that keeps every limit (see ``_capped_ok``), since the step-time tail is these
+long solves. Cold steps (phase starts) and iterates that break a limit go on, up to
+``ipopt.max_iter`` in all; reaching that is a failed step, as before."""
+CAPPED_APPLIED = "Capped_At_Feasible_Iterate"
+"""Step status of a warm step stopped at the cap whose iterate was applied."""
+_CAPPED_MAX_VIOLATION = 1e-6
+"""Largest violation of the initial-state, hitch and acceleration constraints of a capped
+warm iterate that is applied (the input and state bounds hold at every IPOPT iterate)."""
+_CAPPED_MAX_DEFECT = 0.05
+"""... and of its dynamics defects [m, rad]: they only shape the prediction, which the next
+step re-solves from the measured state."""
 _QP_FEAS_TOL = 1e-6
 _QRQP_WARM_MAX_ITER = 50
 """qrqp iterations allowed from a warm active set before the cold solve takes over."""
@@ -137,8 +151,8 @@ class StepResult:
     u: np.ndarray
     """Input to apply over the next step: (v [m/s], δ̇ [rad/s])."""
     success: bool
-    """The solver converged (IPOPT: Solve_Succeeded or Solved_To_Acceptable_Level; RTI: the
-    QP was solved)."""
+    """The solver converged (IPOPT: Solve_Succeeded or Solved_To_Acceptable_Level, or a warm
+    step stopped at the iteration cap at a feasible iterate; RTI: the QP was solved)."""
     status: str
     """The solver's return status (or the reason the step failed)."""
     iterations: int
@@ -175,11 +189,9 @@ class NmpcTracker:
         self.max_hitch = math.radians(params.max_hitch_deg if s.max_hitch_deg is None
                                       else s.max_hitch_deg)
         self.accel = params.max_accel_mps2 if s.accel_mps2 is None else s.accel_mps2
-        fwd = params.forward_speed_mps if s.forward_speed_kmh is None else s.forward_speed_kmh / 3.6
-        rev = params.reverse_speed_mps if s.reverse_speed_kmh is None else s.reverse_speed_kmh / 3.6
-        self.speed_limits = {"forward": (0.0, fwd * (1 + s.speed_margin)),
-                             "straighten": (0.0, fwd * (1 + s.speed_margin)),
-                             "reverse": (-rev * (1 + s.speed_margin), 0.0)}
+        fwd, rev = s.speed_limits_mps(params)
+        self.speed_limits = {"forward": (0.0, fwd), "straighten": (0.0, fwd),
+                             "reverse": (-rev, 0.0)}
         self._F = step_function(params, dt, s.rk4_substeps)
         self._F_io = _Buffered(self._F)  # the warm start's tail, in place
         self._build(self._F, N)
@@ -292,6 +304,9 @@ class NmpcTracker:
                 # Plain IPOPT option names are accepted and prefixed.
                 known = key.startswith("ipopt.") or key in _CASADI_NLPSOL_KEYS
                 merged[key if known else f"ipopt.{key}"] = value
+            # the configured limit counts over all rounds; each round stops at the warm cap
+            self._max_iter = int(merged["ipopt.max_iter"])
+            merged["ipopt.max_iter"] = min(_WARM_MAX_ITER, self._max_iter)
             self._solver = ca.nlpsol("nmpc", "ipopt", {"x": w, "p": p, "f": ca.sumsqr(r), "g": g},
                                      merged)
             # Called through a FunctionBuffer on preallocated arrays: converting numpy
@@ -506,18 +521,46 @@ class NmpcTracker:
                 args["lam_x0"][:], args["lam_g0"][:] = self._shift_multipliers(*self._lam)
             else:
                 args["lam_x0"][:], args["lam_g0"][:] = 0.0, 0.0
-            io()
-            stats = io.stats()
-            status = str(stats.get("return_status", "unknown"))
-            iters = int(stats.get("iter_count", 0))
-            ok = status in _OK_IPOPT
+            status, iters = self._ipopt_rounds(p, cold)
             sol = io.outputs
+            ok = status in _OK_IPOPT or status == CAPPED_APPLIED
             if ok:
                 self._lam = (sol["lam_x"].copy(), sol["lam_g"].copy())
             return sol["x"].copy(), ok, status, iters
         if cold:
             return self._rti(guess, p, lbx, ubx, self.settings.rti_warmup_iterations, None)
         return self._rti(guess, p, lbx, ubx, 1, self._lam)
+
+    def _ipopt_rounds(self, p: np.ndarray, cold: bool) -> tuple[str, int]:
+        """Run IPOPT on the loaded inputs in rounds of ``_WARM_MAX_ITER`` iterations: at the
+        cap a warm step whose iterate keeps every limit stops (``CAPPED_APPLIED``); a cold
+        one, or one that breaks a limit, continues from its iterate (primal and dual) until
+        ``ipopt.max_iter`` iterations in all."""
+        io = self._ipopt_io
+        iters = 0
+        while True:
+            io()
+            stats = io.stats()
+            status = str(stats.get("return_status", "unknown"))
+            iters += int(stats.get("iter_count", 0))
+            out = io.outputs
+            if status != _CAPPED or iters >= self._max_iter:
+                return status, iters
+            if not cold and self._capped_ok(out["x"], p):
+                return CAPPED_APPLIED, iters
+            io.inputs["x0"][:] = out["x"]
+            io.inputs["lam_x0"][:], io.inputs["lam_g0"][:] = out["lam_x"], out["lam_g"]
+
+    def _capped_ok(self, w: np.ndarray, p: np.ndarray) -> bool:
+        """Whether an iterate stopped at the iteration cap keeps every limit (then its first
+        input is applied like a converged one)."""
+        g = np.asarray(self._g_fun(w, p)).ravel()
+        viol = np.maximum(0.0, np.maximum(self._lbg - g, g - self._ubg))
+        for name, rows in self.constraint_groups.items():
+            limit = _CAPPED_MAX_DEFECT if name == "dynamics" else _CAPPED_MAX_VIOLATION
+            if not np.max(viol[rows], initial=0.0) <= limit:
+                return False
+        return True
 
     def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
              iterations: int,

@@ -10,6 +10,7 @@ task gives the same length and certified radius.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -24,12 +25,11 @@ from tests.hardening.conftest import scaled
 
 STATUSES = {"solved", "acceptable", "infeasible", "solver_failed", "verification_failed",
             "invalid_task"}
-RADIUS_REL_TOL = 1e-4
+CERT_REL_TOL = 1e-8
+"""Gap of the independent certificates here; the bounds themselves are checked exactly."""
 GOAL = (0.0, 50.0)
 LENGTH_SPREAD = 1e-3
 """Relative length difference tolerated between plans of rigidly moved copies of a task."""
-LOOP_RATIO = 1.10
-"""Plans longer than this times the Dubins bound: the model is far from the optimum (loops)."""
 
 G1 = PlanSettings(model="hybrid", continuity="g1")
 G2 = PlanSettings(model="hybrid", continuity="g2")
@@ -49,16 +49,45 @@ def _wrap_deg(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
-    """The contract of a PlanResult; for a success, every certificate recomputed here."""
+def check_contract(settings: PlanSettings, res: PlanResult) -> None:
+    """What every PlanResult promises, success or not."""
     assert res.status in STATUSES, res.status
     assert res.success == (res.status in ("solved", "acceptable"))
     assert res.reason and isinstance(res.reason, str)
     assert (res.model, res.continuity) == (settings.model, settings.continuity)
-    if not res.success:
-        with pytest.raises(RuntimeError, match=res.status):
-            res.raise_for_status()
+
+
+def check_failure(settings: PlanSettings, res: PlanResult) -> None:
+    """A failure: a known status, and a strict caller gets it as an error."""
+    check_contract(settings, res)
+    assert not res.success
+    with pytest.raises(RuntimeError, match=res.status):
+        res.raise_for_status()
+
+
+def check_infeasible(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
+    """An honest ``infeasible``: the reason names the model's best radius, below R_min, or
+    (the loop regime) its best certified length, beyond 1.005× the Dubins bound."""
+    check_failure(settings, res)
+    assert res.status == "infeasible", res.reason
+    loop = re.search(r"is a loop \((LRL|RLR), ([0-9.]+) m\).* best certified curve is "
+                     r"([0-9.]+) m", res.reason)
+    if loop:
+        assert loop.group(1) == res.dubins_word
+        assert float(loop.group(2)) == pytest.approx(res.lower_bound_length_m, abs=0.006)
+        assert float(loop.group(3)) > 1.005 * res.lower_bound_length_m
+        assert res.length_ratio > 1.005
         return
+    best = re.search(r"(?:largest radius it certifies under them is about|certified radius "
+                     r"is) ([0-9.]+) m", res.reason)
+    assert best, res.reason
+    assert float(best.group(1)) < task.min_radius_m + 0.005, res.reason
+
+
+def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
+    """A success, with every certificate recomputed here (fails on any failure status)."""
+    check_contract(settings, res)
+    assert res.success, f"{res.status}: {res.reason}"
     curve = res.curve
     assert curve is not None
     r_min = task.min_radius_m
@@ -75,9 +104,10 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
     end_err = _wrap_deg(end_deg - math.degrees(task.goal_heading_rad))
     assert abs(end_err) <= math.degrees(task.heading_tolerance_rad) + 1e-4
     # the radius over the whole curve, no cusp
-    cert = metrics.certified_min_radius(curve, rel_tol=RADIUS_REL_TOL)
+    cert = metrics.certified_min_radius(curve, rel_tol=CERT_REL_TOL, at_least=r_min)
     assert not cert.cusp
-    assert cert.lower_m >= r_min * (1.0 - RADIUS_REL_TOL)
+    assert cert.lower_m >= r_min  # exactly: no slack below the bound
+    assert res.min_radius_m >= r_min
     assert res.min_radius_m <= cert.upper_m * (1.0 + 1e-9)  # the reported R is really attained
     # joints: C0 and G1 everywhere; G2 when asked for
     if pw.n_segments > 1:
@@ -90,8 +120,9 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
         k0 = float(metrics.curvature(pw, 0.0))
         k1 = float(metrics.curvature(pw, float(pw.n_segments)))
         assert abs(k0 - task.start_curvature) <= 1e-5 / r_min and abs(k1) <= 1e-5 / r_min
-        rate = metrics.certified_max_curvature_rate(curve)
-        assert rate.upper_per_m2 <= settings.sharpness_per_m2 * (1.0 + 3e-3)
+        sigma = settings.sharpness_per_m2
+        rate = metrics.certified_max_curvature_rate(curve, CERT_REL_TOL, at_most=sigma)
+        assert rate.upper_per_m2 <= sigma and res.max_sharpness_per_m2 <= sigma
     # length: no path with this radius reaching this end pose can be shorter than Dubins'
     length = metrics.length(curve)
     assert length == pytest.approx(res.length_m, rel=1e-9)
@@ -106,7 +137,37 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
     assert res.length_ratio == pytest.approx(length / bound.total_length, rel=1e-9)
 
 
+def check_outcome(task: PlanTask, settings: PlanSettings, res: PlanResult) -> None:
+    """Where a model may fail: a certified success, or an honest ``infeasible``."""
+    if res.success:
+        check_result(task, settings, res)
+    else:
+        check_infeasible(task, settings, res)
+
+
 # ----------------------------------------------------------------- over the envelope
+
+
+def envelope_tasks(n: int, seed: int = 2024) -> list[PlanTask]:
+    """The README's envelope tasks (``bench_planner.py --envelope N`` draws the same ones)."""
+    from vehicle.params import VehicleParams
+
+    wheelbase = VehicleParams().tractor_wheelbase_m
+    rng = np.random.default_rng(seed)
+    tasks = []
+    for i in range(n):
+        x, y = rng.uniform(-15, -5), rng.uniform(5, 15)
+        h, r, steer = rng.uniform(0, 30), rng.uniform(12, 20), rng.uniform(0, 5)
+        tol = 5.0 if i % 3 == 0 else 0.0
+        tasks.append(PlanTask.from_degrees((x, y), h, GOAL, 90.0, tol,
+                                           math.tan(math.radians(steer)) / wheelbase, r))
+    return tasks
+
+
+def test_default_planner_solves_the_whole_readme_envelope():
+    # the README's "30/30 deterministic tasks over the envelope", as a test
+    for task in envelope_tasks(30):
+        check_result(task, G2, plan(task, G2))
 
 
 @scaled(30)
@@ -116,7 +177,7 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
 @example(-15.0, 15.0, 0.0, 12.0, 5.0)
 def test_hybrid_g1_plans_pass_independent_checks(x, y, heading, r_min, tol):
     task = _task(x, y, heading, r_min, tol)
-    check_result(task, G1, plan(task, G1))
+    check_outcome(task, G1, plan(task, G1))
 
 
 @scaled(8)
@@ -127,7 +188,34 @@ def test_every_model_returns_a_known_status_and_honest_successes(model, x, y, he
                                                                  tol):
     settings = PlanSettings(model=model[0], continuity=model[1])
     task = _task(x, y, heading, r_min, tol)
-    check_result(task, settings, plan(task, settings))
+    res = plan(task, settings)
+    if res.success:  # where these models must succeed: test_readme_model_claims
+        check_result(task, settings, res)
+    else:
+        check_failure(settings, res)
+
+
+@pytest.mark.parametrize(("model", "heading", "length"), [
+    ("bspline", 0, 49.20), ("bspline", 10, 46.33), ("bspline", 20, 44.25),
+    ("bspline", 30, 42.99), ("cubic", 20, 44.80), ("cubic", 30, 43.07),
+    ("hybrid", 0, 49.20), ("hybrid", 10, 46.31), ("hybrid", 20, 44.24), ("hybrid", 30, 42.83),
+])
+def test_readme_model_claims(model, heading, length):
+    # the README's lengths of the g1 models on the paper task (goal exactly 90°)
+    settings = PlanSettings(model=model, continuity="g1")
+    task = _task(-10.0, 10.0, heading, 15.0)
+    res = plan(task, settings)
+    check_result(task, settings, res)
+    assert res.length_m == pytest.approx(length, abs=0.006)
+
+
+@pytest.mark.parametrize("heading", [0, 10])
+def test_readme_cubic_cannot_reach_r_min_at_small_headings(heading):
+    # README: the best cubic reaches R 9.78 m at 0° and 10° (the paper's own maximum)
+    settings = PlanSettings(model="cubic", continuity="g1")
+    task = _task(-10.0, 10.0, heading, 15.0)
+    res = plan(task, settings)
+    check_infeasible(task, settings, res)
 
 
 @scaled(15)
@@ -191,7 +279,8 @@ def _base(x: float, y: float, heading: float, r_min: float,
 # shrunk: a neighbouring local optimum 0.04 % shorter; a radius 1.7e-4 below the base's
 @example(-15.0, 5.0, 30.0, 12.0, 0.0, 1.0, 1.0, False)
 @example(-15.0, 5.0, 30.0, 12.0, 0.0, 0.0, 1.0, False)
-# shrunk: a loop (RLR, 36 % above Dubins): rotated by 1° the plan is 16 % longer (xfail below)
+# shrunk: a loop (RLR): the g1 hybrid's best is 36 % above Dubins and frame-dependent, so
+# it is reported infeasible in every frame
 @example(-10.5, 10.0, 0.0, 20.0, 1.0, 0.0, 0.0, False)
 def test_rigid_motion_gives_the_same_plan(x, y, heading, r_min, angle, dx, dy, mirror):
     check_rigid_motion(G1, x, y, heading, r_min, angle, dx, dy, mirror)
@@ -209,19 +298,15 @@ def check_rigid_motion(settings: PlanSettings, x: float, y: float, heading: floa
     task, base = _base(x, y, heading, r_min, settings)
     moved = transformed(task, angle, dx, dy, mirror)
     res = plan(moved, settings)
-    check_result(moved, settings, res)
+    check_outcome(moved, settings, res)
     # what the model cannot do here it cannot do anywhere else either
     assert res.success == base.success, (base.reason, res.reason)
     if not base.success:
-        return
-    if base.length_ratio > LOOP_RATIO:
-        # the cubic–quadratic–cubic far above Dubins (the loop words RLR/LRL): its local
-        # optima there depend on the frame; equality is pinned by the strict xfail below
-        event("loop regime: equality not asserted")
-        return
+        event("infeasible in both frames")
+        return  # both failures were checked as honest infeasibility above
     # Not bit-equal: the NLP's iterates depend on the frame, and a shift of a metre can tip
     # IPOPT into a neighbouring local optimum (found: 48.3296 m vs 48.3492 m, both certified,
-    # example below). The radius sits anywhere in [R_min(1 - 1e-4), R_min(1 + 2e-4)].
+    # example below). The radius sits anywhere in [R_min, R_min(1 + 2e-4)].
     assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
     assert res.min_radius_m == pytest.approx(base.min_radius_m, rel=5e-4)
     assert res.lower_bound_length_m == pytest.approx(base.lower_bound_length_m, rel=1e-9)
@@ -241,12 +326,24 @@ def test_far_from_the_origin_gives_the_same_plan(offset):
     assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "planner bug (found by the rigid-motion property): in the loop regime the hybrid/g1 plan "
-    "depends on the frame: from (-10.5, 10) at 0° with R_min 20 m it is 189.84 m (RLR, Dubins "
-    "139.93 m); the same task rotated by 1° gives 220.02 m (0.5°, 5°, 90°: 189.84 m)"))
-def test_loop_plan_does_not_depend_on_the_frame():
+@pytest.mark.parametrize("angle", [0.5, 1.0, 5.0, 90.0])
+def test_loop_plan_does_not_depend_on_the_frame(angle):
+    # the loop regime (RLR, Dubins 139.93 m): the g1 hybrid's local optima there (189.84 m,
+    # 220.02 m rotated by 1°) are far from the bound, so every frame gets "infeasible"
     task, base = _base(-10.5, 10.0, 0.0, 20.0)
-    res = plan(transformed(task, 1.0, 0.0, 0.0, False), G1)
-    assert base.success and res.success
-    assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
+    moved = transformed(task, angle, 0.0, 0.0, False)
+    res = plan(moved, G1)
+    check_infeasible(task, G1, base)
+    check_infeasible(moved, G1, res)
+    assert res.dubins_word == base.dubins_word == "RLR"
+
+
+def test_loop_is_planned_by_the_default_g2_in_every_frame():
+    task, base = _base(-10.5, 10.0, 0.0, 20.0, G2)
+    check_result(task, G2, base)
+    assert base.dubins_word == "RLR"
+    for angle in (1.0, 90.0):
+        moved = transformed(task, angle, 0.0, 0.0, False)
+        res = plan(moved, G2)
+        check_result(moved, G2, res)
+        assert res.length_m == pytest.approx(base.length_m, rel=LENGTH_SPREAD)
