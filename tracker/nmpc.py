@@ -24,7 +24,9 @@ per step (acceleration). Constraints, by name:
 
 Solvers: ``'ipopt'`` solves each step to convergence; ``'rti'`` is the real-time iteration —
 one Gauss-Newton SQP step per control step, its QP solved by qrqp or osqp, with a few
-iterations only where no warm start exists (first step, phase change).
+iterations only where no warm start exists (first step, phase change); ``'rti-c'`` is the
+same step with its Functions and its qrqp solves compiled from generated C
+(:mod:`tracker.rti_c`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -124,6 +127,10 @@ class _Buffered:
     def __call__(self) -> None:
         self._eval()
 
+    def ret(self) -> int:
+        """The Function's return code of the last call (0: success)."""
+        return int(self._buf.ret())
+
     def stats(self) -> dict[str, Any]:
         """The Function's statistics of the last call."""
         stats: dict[str, Any] = self._buf.stats()
@@ -182,6 +189,8 @@ class NmpcTracker:
                              "reverse": (-rev * (1 + s.speed_margin), 0.0)}
         self._F = step_function(params, dt, s.rk4_substeps)
         self._F_io = _Buffered(self._F)  # the warm start's tail, in place
+        self.library: Path | None = None
+        """'rti-c': the compiled library the step's Functions come from."""
         self._build(self._F, N)
         # Square roots of each phase's weights, in the parameter layout (Qp, Rp, Qt, Rt).
         self._sqrt_weights = {}
@@ -321,21 +330,28 @@ class NmpcTracker:
             self._qp_retry = (ca.conic("rti_qp_retry", "osqp", sparsity,
                                        self._qp_options("osqp", {}))
                               if self.settings.qp_solver != "osqp" else None)
+            a_sym, dw_sym = ca.SX.sym("a", A.sparsity()), ca.SX.sym("dw", nw)
+            funs = {"qp_data": self._qp_data, "qp": self._qp, "qp_warm": self._qp_warm,
+                    "a_dw": ca.Function("a_dw", [a_sym, dw_sym], [ca.mtimes(a_sym, dw_sym)]),
+                    "F": self._F}
+            if self.settings.solver == "rti-c":
+                from tracker.rti_c import compiled
+
+                funs, self.library = compiled(funs)
+                self._F_io = _Buffered(funs["F"])
             # Evaluated in place: the QP reads H, ∇f and A straight from qp_data's output
             # arrays, and A·Δw for the feasibility check comes from the same arrays (the DM
             # conversions were half of an RTI step).
-            self._qpd_io = _Buffered(self._qp_data)
-            self._qp_io = _Buffered(self._qp_warm)
+            self._qpd_io = _Buffered(funs["qp_data"])
+            self._qp_io = _Buffered(funs["qp_warm"])
             for name, i in (("h", 0), ("g", 1), ("a", 2)):
                 if self._qp.sparsity_in(name) != self._qp_data.sparsity_out(i):
                     raise RuntimeError(f"QP input {name!r} sparsity differs from qp_data's")
                 self._qp_io.share_input(name, self._qpd_io.outputs[self._qp_data.name_out(i)])
-            self._qp_cold_io = _Buffered(self._qp)  # the same inputs, its own outputs
+            self._qp_cold_io = _Buffered(funs["qp"])  # the same inputs, its own outputs
             for name, arr in self._qp_io.inputs.items():
                 self._qp_cold_io.share_input(name, arr)
-            a_sym, dw_sym = ca.SX.sym("a", A.sparsity()), ca.SX.sym("dw", nw)
-            self._adw_io = _Buffered(ca.Function("a_dw", [a_sym, dw_sym],
-                                                 [ca.mtimes(a_sym, dw_sym)]))
+            self._adw_io = _Buffered(funs["a_dw"])
             self._adw_io.share_input("i0", self._qpd_io.outputs[self._qp_data.name_out(2)])
 
     @staticmethod
@@ -581,9 +597,14 @@ class NmpcTracker:
         """Solve the RTI QP held in the buffers; success and status."""
         qin = qp_io.inputs
         qp_io()
-        stats = qp_io.stats()
-        status = f"{label}{stats.get('return_status', 'unknown')}"
-        ok = bool(stats.get("success", False))
+        if self.settings.solver == "rti-c":
+            from tracker.rti_c import qp_outcome
+
+            ok, message = qp_outcome(qp_io.ret())
+        else:
+            stats = qp_io.stats()
+            ok, message = bool(stats.get("success", False)), stats.get("return_status", "unknown")
+        status = f"{label}{message}"
         if ok:
             # qrqp can report success on a step that breaks the QP's own constraints
             # (seen: |v_0 - v_prev| three times the acceleration bound): check them.

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 from typing import Any
 
-SOLVERS = ("ipopt", "rti")
+SOLVERS = ("ipopt", "rti", "rti-c")
 """Allowed values of :attr:`TrackerSettings.solver`."""
 QP_SOLVERS = ("qrqp", "osqp")
 """Allowed values of :attr:`TrackerSettings.qp_solver`."""
@@ -189,8 +189,9 @@ class TrackerSettings:
     horizon: int = 30
     """Number of NMPC steps in the prediction horizon."""
     solver: str = "ipopt"
-    """'ipopt' (solve each step to convergence) or 'rti' (real-time iteration: one
-    Gauss-Newton SQP step per control step, QP solved by :attr:`qp_solver`)."""
+    """'ipopt' (solve each step to convergence), 'rti' (real-time iteration: one
+    Gauss-Newton SQP step per control step, QP solved by :attr:`qp_solver`) or 'rti-c'
+    (the same step compiled from generated C; needs a C compiler, qp_solver 'qrqp')."""
     qp_solver: str = "qrqp"
     """QP solver of the 'rti' solver: 'qrqp' (active set) or 'osqp' (ADMM)."""
     rti_warmup_iterations: int = 20
@@ -247,6 +248,10 @@ class TrackerSettings:
         if self.qp_solver not in QP_SOLVERS:
             raise ValueError(f"{owner}.qp_solver must be one of "
                              f"{', '.join(map(repr, QP_SOLVERS))}; got {self.qp_solver!r}")
+        if self.solver == "rti-c" and self.qp_solver != "qrqp":
+            # CasADi generates C for qrqp, not for OSQP.
+            raise ValueError(f"{owner}.qp_solver must be 'qrqp' with solver 'rti-c' "
+                             f"(the QP solver compiled to C); got {self.qp_solver!r}")
         for name in ("forward_speed_kmh", "reverse_speed_kmh", "accel_mps2", "max_hitch_deg"):
             value = getattr(self, name)
             if value is not None:

@@ -18,8 +18,9 @@ from tracker.settings import (
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"solver": "acados"}, r"solver must be one of 'ipopt', 'rti'; got 'acados'"),
+    ({"solver": "acados"}, r"solver must be one of 'ipopt', 'rti', 'rti-c'; got 'acados'"),
     ({"qp_solver": "gurobi"}, r"qp_solver must be one of 'qrqp', 'osqp'; got 'gurobi'"),
+    ({"solver": "rti-c", "qp_solver": "osqp"}, r"qp_solver must be 'qrqp' with solver 'rti-c'"),
     ({"horizon": 1}, r"horizon must be an integer >= 2"),
     ({"horizon": 3.0}, r"horizon must be an integer"),
     ({"dt_s": 0.0}, r"dt_s must be > 0"),

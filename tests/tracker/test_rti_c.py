@@ -1,0 +1,129 @@
+"""The compiled RTI backend: the same inputs as 'rti', its cache, its compiler errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+import os
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from scenarios.convert import plant as scenario_plant
+from scenarios.convert import tracker_settings
+from scenarios.loader import bundled_names, load
+from scenarios.pipeline import plan_scenario, sampled_path, slot_of
+from tracker import codegen
+from tracker.closed_loop import run
+from tracker.nmpc import NmpcTracker
+from tracker.reference import Reference
+from tracker.settings import TrackerSettings
+from vehicle.params import VehicleParams
+
+
+@pytest.fixture(scope="module")
+def planned() -> dict[str, tuple]:
+    """Each bundled scenario with its planned path (planned once)."""
+    out = {}
+    for name in bundled_names():
+        scenario = load(name)
+        out[name] = (scenario, sampled_path(plan_scenario(scenario)))
+    return out
+
+
+def _loop(scenario, path, solver: str, max_time_s: float):
+    settings = tracker_settings(scenario)
+    settings = dataclasses.replace(settings, solver=solver, max_time_s=max_time_s)
+    params = scenario.vehicle_params()
+    tracker = NmpcTracker(params, settings)
+    reference = Reference(path, slot_of(scenario), params, settings)
+    return tracker, run(reference, tracker, scenario_plant(scenario), envelope=False)
+
+
+@pytest.mark.parametrize("name", ["paper-perpendicular", "paper-heading-30",
+                                  "paper-mismatch-noise"])
+def test_rti_c_gives_the_inputs_of_rti_step_by_step(name: str, planned: dict) -> None:
+    scenario, path = planned[name]
+    # Long enough to leave the cold start behind and meet the noise's warm-start failures.
+    _, ref_run = _loop(scenario, path, "rti", 15.0)
+    tracker, c_run = _loop(scenario, path, "rti-c", 15.0)
+    assert tracker.library is not None and tracker.library.exists()
+    assert len(c_run.t) == len(ref_run.t) > 100
+    np.testing.assert_allclose(c_run.inputs, ref_run.inputs, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(c_run.state, ref_run.state, rtol=1e-9, atol=1e-9)
+    assert list(c_run.step_status) == list(ref_run.step_status)
+    assert np.array_equal(c_run.fallback, ref_run.fallback)
+
+
+def test_rti_c_parks_the_default_scenario(planned: dict) -> None:
+    scenario, path = planned["paper-perpendicular"]
+    _, result = _loop(scenario, path, "rti-c", 300.0)
+    assert result.status == "parked"
+    assert result.metrics.fallbacks == 0
+
+
+def _tiny_functions(scale: float = 2.0) -> list[ca.Function]:
+    x = ca.SX.sym("x", 3)
+    return [ca.Function("tiny", [x], [scale * ca.sin(x) + ca.sumsqr(x)])]
+
+
+def _replace(path: Path, data: bytes) -> None:
+    """Swap the file's content the way another process would (a loaded library's pages stay
+    mapped: writing into it in place would crash this process)."""
+    tmp = path.with_suffix(".tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def test_a_corrupted_library_is_rebuilt_not_loaded(tmp_path: Path) -> None:
+    funs = _tiny_functions()
+    loaded, library = codegen.build(funs, "tiny", tmp_path)
+    del loaded
+    gc.collect()  # unloads it, so the next load reads the file again
+    _replace(library, b"\x7fELF truncated garbage")
+    again, rebuilt = codegen.build(funs, "tiny", tmp_path)
+    assert rebuilt == library and rebuilt.read_bytes()[:4] == b"\x7fELF"
+    assert rebuilt.stat().st_size > 1000
+    x = [0.1, -0.2, 0.3]
+    assert float(again["tiny"](x)[0]) == pytest.approx(float(funs[0](x)[0]), rel=1e-15)
+
+
+def test_a_library_answering_differently_is_rebuilt(tmp_path: Path) -> None:
+    _, wrong = codegen.build(_tiny_functions(3.0), "tiny", tmp_path)
+    right_funs = _tiny_functions(2.0)
+    key_path = codegen.build(right_funs, "tiny", tmp_path)[1]
+    gc.collect()
+    # Plant the other formulation's library under this formulation's name.
+    _replace(key_path, wrong.read_bytes())
+    loaded, _ = codegen.build(right_funs, "tiny", tmp_path)
+    x = [0.4, 0.5, -0.6]
+    assert float(loaded["tiny"](x)[0]) == pytest.approx(float(right_funs[0](x)[0]), rel=1e-15)
+
+
+def test_missing_compiler_is_named(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path))  # no compiler on it
+    monkeypatch.delenv("CC", raising=False)
+    with pytest.raises(codegen.CompilerNotFoundError, match=r"none of cc, gcc, clang"):
+        codegen.find_compiler()
+    monkeypatch.setenv("CC", "no-such-cc -O2")
+    with pytest.raises(codegen.CompilerNotFoundError, match=r"CC='no-such-cc -O2' is not on"):
+        codegen.find_compiler()
+    with pytest.raises(codegen.CompilerNotFoundError, match="no-such-cc"):
+        NmpcTracker(VehicleParams(), TrackerSettings(solver="rti-c"))
+
+
+def test_cc_environment_variable_selects_the_compiler(monkeypatch: pytest.MonkeyPatch) -> None:
+    gcc = codegen.find_compiler()[0]
+    monkeypatch.setenv("CC", f"{gcc} -g0")
+    assert codegen.find_compiler() == [gcc, "-g0"]
+
+
+def test_cache_directory_follows_the_environment(monkeypatch: pytest.MonkeyPatch,
+                                                 tmp_path: Path) -> None:
+    monkeypatch.setenv(codegen.CACHE_ENV, str(tmp_path / "c"))
+    assert codegen.cache_dir() == tmp_path / "c"
+    monkeypatch.delenv(codegen.CACHE_ENV)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "x"))
+    assert codegen.cache_dir() == tmp_path / "x" / "semipark"

@@ -1,0 +1,194 @@
+"""CasADi Functions as compiled C: generated, compiled once, cached, loaded back.
+
+The C source CasADi generates for a set of Functions determines them completely, so its hash
+(with the casadi version, the compiler and its flags) names the shared library in a per-user
+cache directory. A library that is missing, does not load, or answers a probe call
+differently from the Functions it was built from is (re)built; the compiled file is written
+under a temporary name and renamed into place, so concurrent processes (study workers) never
+load half a file.
+
+Environment: ``CC`` (the compiler, e.g. ``clang`` or ``gcc-12``), ``SEMIPARK_CACHE_DIR`` (the
+cache directory; default ``$XDG_CACHE_HOME/semipark`` or ``~/.cache/semipark``),
+``SEMIPARK_CFLAGS`` (optimisation flags; default :data:`DEFAULT_CFLAGS`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shlex
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+CACHE_ENV = "SEMIPARK_CACHE_DIR"
+"""Environment variable overriding the cache directory."""
+CFLAGS_ENV = "SEMIPARK_CFLAGS"
+"""Environment variable overriding the optimisation flags."""
+DEFAULT_CFLAGS = ("-O1",)
+"""The generated step is dominated by the QP's sparse QR, which -O2/-O3 do not make faster;
+-O1 compiles in about two thirds of -O2's time (``benchmarks/bench_nmpc.py --flags``)."""
+_FIXED_FLAGS = ("-fPIC", "-shared", "-ffp-contract=off")
+"""Always: a shared library, and no fused multiply-add contraction, so the compiled
+arithmetic rounds exactly like CasADi's own evaluation."""
+COMPILERS = ("cc", "gcc", "clang")
+"""Looked for on PATH, in this order, when ``CC`` is not set."""
+
+
+class CompilerNotFoundError(RuntimeError):
+    """No C compiler: neither ``CC`` nor any of :data:`COMPILERS` is on PATH."""
+
+
+class CompileError(RuntimeError):
+    """The C compiler failed, or the compiled library does not answer like its Functions."""
+
+
+def find_compiler() -> list[str]:
+    """The C compiler command: ``$CC`` (may carry flags), else the first of cc, gcc, clang.
+
+    Raises
+    ------
+    CompilerNotFoundError
+        Naming what was looked for.
+    """
+    cc = os.environ.get("CC", "").strip()
+    if cc:
+        cmd = shlex.split(cc)
+        if shutil.which(cmd[0]) is None:
+            raise CompilerNotFoundError(
+                f"C compiler not found: CC={cc!r} is not on PATH; set CC to an installed "
+                f"compiler or unset it to use one of {', '.join(COMPILERS)}")
+        return cmd
+    for name in COMPILERS:
+        path = shutil.which(name)
+        if path is not None:
+            return [path]
+    raise CompilerNotFoundError(
+        f"no C compiler found: CC is not set and none of {', '.join(COMPILERS)} is on PATH; "
+        f"install one (e.g. apt-get install gcc) or set CC (needed by tracker.solver 'rti-c')")
+
+
+def cflags() -> tuple[str, ...]:
+    """Optimisation flags: ``$SEMIPARK_CFLAGS`` split like a shell, else the default."""
+    env = os.environ.get(CFLAGS_ENV, "").strip()
+    return tuple(shlex.split(env)) if env else DEFAULT_CFLAGS
+
+
+def cache_dir() -> Path:
+    """The per-user cache directory (created on first use)."""
+    env = os.environ.get(CACHE_ENV, "").strip()
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME", "").strip()
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "semipark"
+
+
+def generate(functions: Sequence[ca.Function], name: str, out_dir: Path) -> Path:
+    """Write ``name.c`` and ``name.h`` holding ``functions`` into ``out_dir``; the C path."""
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": True})
+    for fun in functions:
+        cg.add(fun)
+    cg.generate(str(out_dir) + os.sep)
+    return out_dir / f"{name}.c"
+
+
+def _source(functions: Sequence[ca.Function], name: str) -> str:
+    cg = ca.CodeGenerator(f"{name}.c")
+    for fun in functions:
+        cg.add(fun)
+    text: str = cg.dump()
+    return text
+
+
+def compile_library(source: Path, target: Path, compiler: Sequence[str],
+                    flags: Sequence[str]) -> None:
+    """Compile ``source`` to the shared library ``target``, atomically (temporary + rename)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}-", suffix=".so")
+    os.close(fd)
+    try:
+        cmd = [*compiler, *flags, *_FIXED_FLAGS, str(source), "-o", tmp, "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise CompileError(f"{shlex.join(cmd)} failed (exit {proc.returncode}):\n"
+                               f"{proc.stderr.strip()[-2000:]}")
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _probe(original: ca.Function, loaded: ca.Function, seed: int = 0) -> None:
+    """Raise CompileError unless ``loaded`` has ``original``'s signature and, if
+    ``original`` is a plain expression graph, its values at a seeded random input."""
+    same = (loaded.n_in() == original.n_in() and loaded.n_out() == original.n_out()
+            and all(loaded.sparsity_in(i) == original.sparsity_in(i)
+                    for i in range(original.n_in()))
+            and all(loaded.sparsity_out(i) == original.sparsity_out(i)
+                    for i in range(original.n_out())))
+    if not same:
+        raise CompileError(f"{original.name()}: the library's signature differs")
+    if not (original.is_a("SXFunction") or original.is_a("MXFunction")):
+        return  # a solver: answers only on meaningful data; the signature check must do
+    rng = np.random.default_rng(seed)
+    args = [ca.DM(original.sparsity_in(i), rng.uniform(0.1, 1.0, original.nnz_in(i)))
+            for i in range(original.n_in())]
+    want, got = original.call(args), loaded.call(args)
+    for a, b in zip(want, got, strict=True):
+        a_np, b_np = np.asarray(ca.DM(a)), np.asarray(ca.DM(b))
+        if not np.allclose(a_np, b_np, rtol=1e-12, atol=1e-12, equal_nan=True):
+            raise CompileError(f"{original.name()}: the library answers differently")
+
+
+def _load(library: Path, functions: Sequence[ca.Function]) -> dict[str, ca.Function]:
+    loaded = {}
+    for fun in functions:
+        ext = ca.external(fun.name(), str(library))
+        _probe(fun, ext)
+        loaded[fun.name()] = ext
+    return loaded
+
+
+def build(functions: Sequence[ca.Function], name: str,
+          cache: Path | None = None) -> tuple[dict[str, ca.Function], Path]:
+    """Compiled counterparts of ``functions`` (by name) and the library they come from.
+
+    Parameters
+    ----------
+    functions
+        CasADi Functions with distinct names.
+    name
+        Stem of the generated C file and of the cached library.
+    cache
+        The cache directory (default :func:`cache_dir`).
+
+    Raises
+    ------
+    CompilerNotFoundError
+        No C compiler (needed also to find a cached library: its key names the compiler).
+    CompileError
+        Compilation failed, or a freshly built library does not answer like ``functions``.
+    """
+    cache = cache_dir() if cache is None else cache
+    compiler, flags = find_compiler(), cflags()
+    text = _source(functions, name)
+    version = str(getattr(ca, "__version__", "unknown"))
+    key = hashlib.sha256("\0".join([text, version, shlex.join(compiler),
+                                    shlex.join((*flags, *_FIXED_FLAGS))]).encode()).hexdigest()
+    library = cache / f"{name}-{key[:20]}.so"
+    if library.exists():
+        try:
+            return _load(library, functions), library
+        except Exception:  # stale or corrupted: rebuilt below, never a crash
+            library.unlink(missing_ok=True)
+    cache.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=cache, prefix=".gen-") as tmp:
+        source = Path(tmp) / f"{name}.c"
+        source.write_text(text, encoding="utf-8")
+        compile_library(source, library, compiler, flags)
+    return _load(library, functions), library
