@@ -15,6 +15,7 @@ from scenarios.errors import InputError
 from scenarios.loader import DEFAULT_SCENARIO, bundled_names, load
 from scenarios.outputs import check_writable_file, prepare_out_dir
 from scenarios.schema import Scenario
+from tracker.compiler import CompilerNotFoundError
 
 if TYPE_CHECKING:
     from scenarios.pipeline import CaseOutcome
@@ -209,6 +210,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="skip cases already in results.jsonl")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.set_defaults(func=_cmd_study)
+
+    from scenarios import export_cmd
+
+    p = sub.add_parser("export-tracker", help="write the RTI tracker as C (sources, header, "
+                                              "Makefile, a case runner and a recorded case)")
+    _add_scenario_arguments(p)
+    export_cmd.add_arguments(p)
+    p.set_defaults(func=export_cmd.run)
     return parser
 
 
@@ -217,7 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return int(args.func(args))
-    except InputError as exc:
+    except (InputError, CompilerNotFoundError) as exc:  # the latter: solver 'rti-c'
         print(f"semipark: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

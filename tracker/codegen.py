@@ -17,7 +17,6 @@ from __future__ import annotations
 import hashlib
 import os
 import shlex
-import shutil
 import subprocess
 import tempfile
 from collections.abc import Sequence
@@ -25,6 +24,11 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+
+from tracker.compiler import CompilerNotFoundError, find_compiler
+
+__all__ = ["CACHE_ENV", "CFLAGS_ENV", "DEFAULT_CFLAGS", "CompileError", "CompilerNotFoundError",
+           "build", "cache_dir", "cflags", "compile_library", "find_compiler", "generate"]
 
 CACHE_ENV = "SEMIPARK_CACHE_DIR"
 """Environment variable overriding the cache directory."""
@@ -36,41 +40,8 @@ DEFAULT_CFLAGS = ("-O1",)
 _FIXED_FLAGS = ("-fPIC", "-shared", "-ffp-contract=off")
 """Always: a shared library, and no fused multiply-add contraction, so the compiled
 arithmetic rounds exactly like CasADi's own evaluation."""
-COMPILERS = ("cc", "gcc", "clang")
-"""Looked for on PATH, in this order, when ``CC`` is not set."""
-
-
-class CompilerNotFoundError(RuntimeError):
-    """No C compiler: neither ``CC`` nor any of :data:`COMPILERS` is on PATH."""
-
-
 class CompileError(RuntimeError):
     """The C compiler failed, or the compiled library does not answer like its Functions."""
-
-
-def find_compiler() -> list[str]:
-    """The C compiler command: ``$CC`` (may carry flags), else the first of cc, gcc, clang.
-
-    Raises
-    ------
-    CompilerNotFoundError
-        Naming what was looked for.
-    """
-    cc = os.environ.get("CC", "").strip()
-    if cc:
-        cmd = shlex.split(cc)
-        if shutil.which(cmd[0]) is None:
-            raise CompilerNotFoundError(
-                f"C compiler not found: CC={cc!r} is not on PATH; set CC to an installed "
-                f"compiler or unset it to use one of {', '.join(COMPILERS)}")
-        return cmd
-    for name in COMPILERS:
-        path = shutil.which(name)
-        if path is not None:
-            return [path]
-    raise CompilerNotFoundError(
-        f"no C compiler found: CC is not set and none of {', '.join(COMPILERS)} is on PATH; "
-        f"install one (e.g. apt-get install gcc) or set CC (needed by tracker.solver 'rti-c')")
 
 
 def cflags() -> tuple[str, ...]:

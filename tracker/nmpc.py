@@ -191,6 +191,8 @@ class NmpcTracker:
         self._F_io = _Buffered(self._F)  # the warm start's tail, in place
         self.library: Path | None = None
         """'rti-c': the compiled library the step's Functions come from."""
+        self.rti_functions: dict[str, ca.Function] = {}
+        """'rti', 'rti-c': the step's Functions by role (interpreted), for C export."""
         self._build(self._F, N)
         # Square roots of each phase's weights, in the parameter layout (Qp, Rp, Qt, Rt).
         self._sqrt_weights = {}
@@ -334,6 +336,7 @@ class NmpcTracker:
             funs = {"qp_data": self._qp_data, "qp": self._qp, "qp_warm": self._qp_warm,
                     "a_dw": ca.Function("a_dw", [a_sym, dw_sym], [ca.mtimes(a_sym, dw_sym)]),
                     "F": self._F}
+            self.rti_functions = dict(funs)
             if self.settings.solver == "rti-c":
                 from tracker.rti_c import compiled
 
