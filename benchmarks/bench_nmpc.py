@@ -1,4 +1,4 @@
-"""NMPC step time: semipark (IPOPT, RTI) against do-mpc, same model, horizon and cost.
+"""NMPC step time: semipark (IPOPT, RTI, RTI in C) against do-mpc, same model, horizon, cost.
 
 do-mpc is what a user would otherwise pick; it runs in its default configuration (orthogonal
 collocation on finite elements, Radau, degree 2, IPOPT with MUMPS). Every controller drives
@@ -11,6 +11,11 @@ result.
     .venv/bin/python benchmarks/bench_nmpc.py                # forward leg, start heading 0°
     .venv/bin/python benchmarks/bench_nmpc.py --phase reverse
     .venv/bin/python benchmarks/bench_nmpc.py --sweep        # full manoeuvre table, 0–30°
+    .venv/bin/python benchmarks/bench_nmpc.py --flags        # -O0..-O3: build vs step time
+
+``rti-c`` is timed in the same lockstep; afterwards its recorded case is exported
+(``semipark export-tracker``'s package), built and replayed by the C case runner, whose own
+step times are printed beside (same inputs, no Python around the step).
 
 Requires the ``bench`` extra (``pip install -e .[bench]``) for do-mpc.
 """
@@ -21,6 +26,8 @@ import argparse
 import dataclasses
 import json
 import math
+import subprocess
+import tempfile
 import time
 import warnings
 from collections.abc import Callable
@@ -31,10 +38,12 @@ import casadi as ca
 import numpy as np
 
 from tracker.closed_loop import run
+from tracker.compiler import find_compiler
 from tracker.metrics import point_to_polyline_distance
 from tracker.nmpc import NmpcTracker
 from tracker.paths import clothoid_path
 from tracker.reference import PhaseReference, Reference, Slot
+from tracker.rti_export import record_case, write_case_csv, write_package
 from tracker.settings import InputWeights, TrackerSettings
 from vehicle.kinematics import dynamics, trailer_axle
 from vehicle.params import VehicleParams
@@ -210,11 +219,16 @@ def compare(heading_deg: float, phase: str) -> dict[str, Any]:
         th = g["heading"] + math.radians(1.0)
         x0 = np.array([g["x"] + 0.05, g["y"] + 10.0, th, th, 0.0])
     phase_ref = reference.phase(phase, x0)
-    steps = {name: _semipark_step(NmpcTracker(params, _bench_settings(solver)), phase)
-             for name, solver in (("semipark-ipopt", "ipopt"), ("semipark-rti", "rti"))}
+    trackers = {name: NmpcTracker(params, _bench_settings(solver))
+                for name, solver in (("semipark-ipopt", "ipopt"), ("semipark-rti", "rti"),
+                                     ("semipark-rti-c", "rti-c"))}
+    steps = {name: _semipark_step(tracker, phase) for name, tracker in trackers.items()}
     steps["do-mpc"] = _do_mpc_step(DoMpcTracker(params, settings, phase))
     plants = {name: Plant(params, x0) for name in steps}
-    results = _closed_loops(steps, phase_ref, plants, settings.horizon, settings.dt_s)
+    with record_case(trackers["semipark-rti-c"]) as rows:
+        results = _closed_loops(steps, phase_ref, plants, settings.horizon, settings.dt_s)
+    with tempfile.TemporaryDirectory() as tmp:
+        program = exported_program_times(trackers["semipark-rti-c"], rows, Path(tmp))
     for rec in results.values():
         rec.update(_errors(phase, rec["states"], reference))
     base = float(np.median(results["do-mpc"]["times"]))
@@ -233,7 +247,55 @@ def compare(heading_deg: float, phase: str) -> dict[str, Any]:
             "median_ms": float(np.median(t)), "p99_ms": float(np.percentile(t, 99)),
             "max_ms": float(t.max()), "speedup_vs_do_mpc": float(base * 1e3 / np.median(t)),
             "max_err_m": r["max_err_m"], "rms_err_m": r["rms_err_m"]}
+    t = program["times_us"] * 1e-3
+    print(f"{'exported C':16s} {np.median(t):9.2f} {np.percentile(t, 99):8.2f} {t.max():8.2f} "
+          f"{base * 1e3 / np.median(t):8.1f}   (its own timer, same case replayed; max |Δu| "
+          f"against semipark-rti-c {program['max_abs_du']:.2g})")
+    summary["controllers"]["exported-c"] = {
+        "median_ms": float(np.median(t)), "p99_ms": float(np.percentile(t, 99)),
+        "max_ms": float(t.max()), "speedup_vs_do_mpc": float(base * 1e3 / np.median(t)),
+        "max_abs_du": program["max_abs_du"]}
     return summary
+
+
+def exported_program_times(tracker: NmpcTracker, rows: list[Any], out: Path,
+                           cflags: str | None = None) -> dict[str, Any]:
+    """Export ``tracker``, build its case runner (``make``), replay ``rows``; its step times
+    [µs], its largest input difference from the recording and the build time [s]."""
+    write_package(tracker, out)
+    write_case_csv(rows, out / "case.csv", tracker._np)
+    cmd = ["make", "-s", "-C", str(out), f"CC={' '.join(find_compiler())}"]
+    if cflags is not None:
+        cmd.append(f"CFLAGS={cflags} -ffp-contract=off")
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True)
+    build_s = time.perf_counter() - t0
+    proc = subprocess.run([str(out / "run_case"), str(out / "case.csv"), "-v"], check=True,
+                          capture_output=True, text=True)
+    lines = proc.stdout.splitlines()
+    times = np.array([float(line.split("time_us ")[1].split()[0]) for line in lines
+                      if line.startswith("step ")])
+    last = dict(zip(lines[-1].split()[::2], lines[-1].split()[1::2], strict=True))
+    return {"times_us": times, "max_abs_du": float(last["max_abs_du"]), "build_s": build_s}
+
+
+def flags_study() -> None:
+    """Compile time against step time of the generated C, per optimisation level: the
+    exported case runner replays one recorded forward leg (pure C, no Python around it)."""
+    params = VehicleParams()
+    settings = _bench_settings("rti")
+    tracker = NmpcTracker(params, settings)
+    reference = Reference(clothoid_path(start=(-10.0, 10.0, 0.0)), Slot(), params, settings)
+    with record_case(tracker) as rows:
+        run(reference, tracker, Plant(params, np.array([-10.0, 10.0, 0.0, 0.0, 0.0])),
+            phases=("forward",), envelope=False)
+    print(f"generated C of the RTI step, {len(rows)} recorded forward steps replayed")
+    print(f"{'flags':6s} {'build s':>8s} {'median us':>10s} {'p99 us':>8s}")
+    for flags in ("-O0", "-O1", "-O2", "-O3"):
+        with tempfile.TemporaryDirectory() as tmp:
+            r = exported_program_times(tracker, rows, Path(tmp), flags)
+        print(f"{flags:6s} {r['build_s']:8.1f} {np.median(r['times_us']):10.1f} "
+              f"{np.percentile(r['times_us'], 99):8.1f}", flush=True)
 
 
 def sweep(solvers: tuple[str, ...]) -> None:
@@ -277,8 +339,12 @@ def main() -> None:
     parser.add_argument("--sweep", action="store_true", help="full-manoeuvre table instead")
     parser.add_argument("--solvers", default="ipopt,rti", help="for --sweep")
     parser.add_argument("--json", type=Path, default=None, help="write the comparison as JSON")
+    parser.add_argument("--flags", action="store_true",
+                        help="compile time and step time of the generated C per -O level")
     args = parser.parse_args()
-    if args.sweep:
+    if args.flags:
+        flags_study()
+    elif args.sweep:
         sweep(tuple(args.solvers.split(",")))
     else:
         summary = compare(args.heading, args.phase)

@@ -19,7 +19,7 @@ import os
 import shlex
 import subprocess
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import casadi as ca
@@ -76,14 +76,14 @@ def _source(functions: Sequence[ca.Function], name: str) -> str:
     return text
 
 
-def compile_library(source: Path, target: Path, compiler: Sequence[str],
+def compile_library(sources: Sequence[Path], target: Path, compiler: Sequence[str],
                     flags: Sequence[str]) -> None:
-    """Compile ``source`` to the shared library ``target``, atomically (temporary + rename)."""
+    """Compile ``sources`` to the shared library ``target``, atomically (temporary + rename)."""
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}-", suffix=".so")
     os.close(fd)
     try:
-        cmd = [*compiler, *flags, *_FIXED_FLAGS, str(source), "-o", tmp, "-lm"]
+        cmd = [*compiler, *flags, *_FIXED_FLAGS, *map(str, sources), "-o", tmp, "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise CompileError(f"{shlex.join(cmd)} failed (exit {proc.returncode}):\n"
@@ -125,8 +125,8 @@ def _load(library: Path, functions: Sequence[ca.Function]) -> dict[str, ca.Funct
     return loaded
 
 
-def build(functions: Sequence[ca.Function], name: str,
-          cache: Path | None = None) -> tuple[dict[str, ca.Function], Path]:
+def build(functions: Sequence[ca.Function], name: str, cache: Path | None = None,
+          extra: Mapping[str, str] | None = None) -> tuple[dict[str, ca.Function], Path]:
     """Compiled counterparts of ``functions`` (by name) and the library they come from.
 
     Parameters
@@ -134,9 +134,11 @@ def build(functions: Sequence[ca.Function], name: str,
     functions
         CasADi Functions with distinct names.
     name
-        Stem of the generated C file and of the cached library.
+        Stem of the generated C file (and header ``name.h``) and of the cached library.
     cache
         The cache directory (default :func:`cache_dir`).
+    extra
+        More files by name (headers, C sources, compiled along), part of the cache key.
 
     Raises
     ------
@@ -147,10 +149,12 @@ def build(functions: Sequence[ca.Function], name: str,
     """
     cache = cache_dir() if cache is None else cache
     compiler, flags = find_compiler(), cflags()
+    extra = dict(extra or {})
     text = _source(functions, name)
     version = str(getattr(ca, "__version__", "unknown"))
-    key = hashlib.sha256("\0".join([text, version, shlex.join(compiler),
-                                    shlex.join((*flags, *_FIXED_FLAGS))]).encode()).hexdigest()
+    parts = [text, version, shlex.join(compiler), shlex.join((*flags, *_FIXED_FLAGS))]
+    parts += [f"{file}\0{body}" for file, body in sorted(extra.items())]
+    key = hashlib.sha256("\0".join(parts).encode()).hexdigest()
     library = cache / f"{name}-{key[:20]}.so"
     if library.exists():
         try:
@@ -159,7 +163,10 @@ def build(functions: Sequence[ca.Function], name: str,
             library.unlink(missing_ok=True)
     cache.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=cache, prefix=".gen-") as tmp:
-        source = Path(tmp) / f"{name}.c"
-        source.write_text(text, encoding="utf-8")
-        compile_library(source, library, compiler, flags)
+        sources = [generate(functions, name, Path(tmp))]
+        for file, body in extra.items():
+            (Path(tmp) / file).write_text(body, encoding="utf-8")
+            if file.endswith(".c"):
+                sources.append(Path(tmp) / file)
+        compile_library(sources, library, compiler, flags)
     return _load(library, functions), library

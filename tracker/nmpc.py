@@ -192,6 +192,7 @@ class NmpcTracker:
         self.library: Path | None = None
         """'rti-c': the compiled library the step's Functions come from."""
         self.rti_functions: dict[str, ca.Function] = {}
+        self._c_step: Any = None  # 'rti-c': the compiled step (tracker.rti_c.CStep)
         """'rti', 'rti-c': the step's Functions by role (interpreted), for C export."""
         self._build(self._F, N)
         # Square roots of each phase's weights, in the parameter layout (Qp, Rp, Qt, Rt).
@@ -340,7 +341,7 @@ class NmpcTracker:
             if self.settings.solver == "rti-c":
                 from tracker.rti_c import compiled
 
-                funs, self.library = compiled(funs)
+                funs, self.library, self._c_step = compiled(self)
                 self._F_io = _Buffered(funs["F"])
             # Evaluated in place: the QP reads H, ∇f and A straight from qp_data's output
             # arrays, and A·Δw for the feasibility check comes from the same arrays (the DM
@@ -474,10 +475,13 @@ class NmpcTracker:
         p = self._pack(x0, v_prev, ref, phase)
         lbx, ubx = self._bounds(phase)
         cold = self._w is None or phase != self._phase
-        guess = self._initial_guess(x0, ref) if cold else self._shifted(self._w)  # type: ignore[arg-type]
-        guess[self._ix[0]] = x0
-        # Keep the guess inside the bounds (the phase's speed sign may have changed).
-        guess = np.clip(guess, lbx, ubx)
+        if self._c_step is not None:  # 'rti-c': the same warm start, in C
+            guess = self._c_step.guess(None if cold else self._w, p, lbx, ubx)
+        else:
+            guess = self._initial_guess(x0, ref) if cold else self._shifted(self._w)  # type: ignore[arg-type]
+            guess[self._ix[0]] = x0
+            # Keep the guess inside the bounds (the phase's speed sign may have changed).
+            guess = np.clip(guess, lbx, ubx)
         t0 = time.perf_counter()
         try:
             w, success, status, iters = self._solve(guess, p, lbx, ubx, cold)
@@ -541,6 +545,14 @@ class NmpcTracker:
     def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
              iterations: int,
              lam: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, bool, str, int]:
+        if self._c_step is not None:  # 'rti-c': the same iterations in C, one call
+            from tracker.rti_c import solved_status
+
+            flag, w_c, it, codes = self._c_step.iterate(w, p, lbx, ubx, lam, iterations)
+            if flag == 0 and (c_status := solved_status(codes)) is not None:
+                self._lam = (self._c_step.lam_x.copy(), self._c_step.lam_a.copy())
+                return w_c, True, c_status, it
+            # Failed in C: the chain below repeats it and adds the OSQP retry.
         status = "not run"
         name = self.settings.qp_solver
         qd, qp_io = self._qpd_io, self._qp_io

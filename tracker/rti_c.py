@@ -1,25 +1,35 @@
-"""The ``rti-c`` backend: the RTI step's Functions and its qrqp QP solves as compiled C.
+"""The ``rti-c`` backend: the RTI step, its Functions and its qrqp solves as compiled C.
 
-The formulation, the warm start, the QP-step check and the fallback chain stay those of
-``rti`` (:mod:`tracker.nmpc`); only the Functions it evaluates are replaced by their
-CasADi-generated, compiled counterparts (:mod:`tracker.codegen`). The OSQP retry stays
-interpreted: it is the rare path, and CasADi generates no C for OSQP.
+The formulation, the warm start, the QP-step check and the fallback chain are those of
+``rti`` (:mod:`tracker.nmpc`). One shared library holds CasADi's generated C for the step's
+Functions and the hand-written step around them (``tracker/c/rti_step.c``, also what
+``semipark export-tracker`` ships): the tracker calls the step's warm start and SQP iterations
+through ctypes (:class:`CStep`), one call each per control step. A step that fails there is
+redone by the Python chain on the compiled Functions, which adds the OSQP retry (the rare
+path; CasADi generates no C for OSQP) and gives the same statuses as ``rti``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import ctypes
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
+import numpy as np
 
 from tracker.codegen import build
+
+if TYPE_CHECKING:
+    from tracker.nmpc import NmpcTracker
 
 LIBRARY_NAME = "semipark_rti"
 """Stem of the generated C file and of the cached library."""
 ROLES = ("qp_data", "qp", "qp_warm", "a_dw", "F")
 """The step's Functions, by role: QP data at the linearisation point, the cold and the
 warm-started QP solve, A·Δw for the step check, and the prediction model."""
+NOT_TRIED = -100
+"""A QP attempt code of ``rti_iterate``: the attempt was not made."""
 
 _QRQP_RETURN = {
     0: "success",
@@ -29,18 +39,76 @@ _QRQP_RETURN = {
 }
 """Return codes of CasADi's generated qrqp, as the interpreted solver's status strings."""
 
+_DOUBLES = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+_INT = ctypes.POINTER(ctypes.c_int)
 
-def compiled(functions: Mapping[str, ca.Function],
-             cache: Path | None = None) -> tuple[dict[str, ca.Function], Path]:
-    """The compiled counterparts of the RTI step's Functions, keyed by role, and the library.
+
+class CStep:
+    """The compiled step's warm start and SQP iterations, on preallocated buffers.
 
     Parameters
     ----------
-    functions
-        One CasADi Function per role of :data:`ROLES`.
+    library
+        The shared library holding ``rti_guess`` and ``rti_iterate``.
+    nw, ng
+        Sizes of the decision vector and of the constraints.
+    """
+
+    def __init__(self, library: Path, nw: int, ng: int) -> None:
+        lib = ctypes.CDLL(str(library))
+        self._guess = lib.rti_guess
+        self._guess.restype = ctypes.c_int
+        self._guess.argtypes = [ctypes.c_void_p, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]
+        self._iterate = lib.rti_iterate
+        self._iterate.restype = ctypes.c_int
+        self._iterate.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES,
+                                  _INT, _INT, _INT]
+        self.lam_x, self.lam_a = np.zeros(nw), np.zeros(ng)
+        self._have_lam, self._iters = ctypes.c_int(0), ctypes.c_int(0)
+        self._codes = (ctypes.c_int * 2)()
+
+    def guess(self, w_prev: np.ndarray | None, p: np.ndarray, lbx: np.ndarray,
+              ubx: np.ndarray) -> np.ndarray:
+        """The warm start: ``w_prev`` shifted (None: cold), x_0 from ``p``, clipped."""
+        out = np.empty_like(lbx)
+        prev = None if w_prev is None else np.ascontiguousarray(w_prev, dtype=float)
+        self._guess(None if prev is None else prev.ctypes.data, p, lbx, ubx, out)
+        return out
+
+    def iterate(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+                lam: tuple[np.ndarray, np.ndarray] | None,
+                iterations: int) -> tuple[int, np.ndarray, int, tuple[int, int]]:
+        """Up to ``iterations`` SQP iterations from ``w`` (copied); the return code, the
+        iterate, the iterations done and the last QP's (warm, cold) attempt codes. On
+        success :attr:`lam_x`, :attr:`lam_a` hold the last QP's multipliers."""
+        out = np.array(w, dtype=float)
+        if lam is None:
+            self._have_lam.value = 0
+        else:
+            self.lam_x[:], self.lam_a[:] = lam
+            self._have_lam.value = 1
+        self._iters.value = iterations
+        flag = self._iterate(out, p, lbx, ubx, self.lam_x, self.lam_a,
+                             ctypes.byref(self._have_lam), ctypes.byref(self._iters),
+                             self._codes)
+        return int(flag), out, int(self._iters.value), (self._codes[0], self._codes[1])
+
+
+def compiled(tracker: NmpcTracker,
+             cache: Path | None = None) -> tuple[dict[str, ca.Function], Path, CStep]:
+    """The compiled step of ``tracker`` (its ``rti_functions``, one per role of
+    :data:`ROLES`): the Functions by role, the library, and the step's entry points.
+
+    Parameters
+    ----------
+    tracker
+        An 'rti' / 'rti-c' tracker whose formulation is built.
     cache
         The cache directory (default :func:`tracker.codegen.cache_dir`).
     """
+    from tracker.rti_export import C_DIR, data_text, header_text
+
+    functions = tracker.rti_functions
     missing = set(ROLES) - set(functions)
     if missing:
         raise ValueError(f"missing RTI functions: {', '.join(sorted(missing))}")
@@ -48,10 +116,26 @@ def compiled(functions: Mapping[str, ca.Function],
     names = [f.name() for f in ordered]
     if len(set(names)) != len(names):
         raise ValueError(f"RTI functions need distinct names, got {names}")
-    loaded, library = build(ordered, LIBRARY_NAME, cache)
-    return {role: loaded[f.name()] for role, f in zip(ROLES, ordered, strict=True)}, library
+    extra = {"rti_step.h": header_text(tracker), "rti_data.c": data_text(tracker),
+             "rti_step.c": (C_DIR / "rti_step.c").read_text(encoding="utf-8")}
+    loaded, library = build(ordered, LIBRARY_NAME, cache, extra)
+    step = CStep(library, tracker._nw, tracker._lbg.size)
+    return ({role: loaded[f.name()] for role, f in zip(ROLES, ordered, strict=True)}, library,
+            step)
 
 
 def qp_outcome(code: int) -> tuple[bool, str]:
     """Success and status string of a compiled qrqp call from its return code."""
     return code == 0, _QRQP_RETURN.get(code, f"failed (return code {code})")
+
+
+def solved_status(codes: tuple[int, int]) -> str | None:
+    """The 'rti' status of a step solved in C from its last QP's (warm, cold) attempt codes;
+    None when the Python chain must give it (a QP step rejected by the check: its status
+    names the violation)."""
+    warm, cold = codes
+    if warm == 0:
+        return "qrqp: success"
+    if cold == 0 and warm in _QRQP_RETURN:
+        return f"qrqp: {_QRQP_RETURN[warm]}; qrqp cold: success"
+    return None

@@ -127,3 +127,26 @@ def test_cache_directory_follows_the_environment(monkeypatch: pytest.MonkeyPatch
     monkeypatch.delenv(codegen.CACHE_ENV)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "x"))
     assert codegen.cache_dir() == tmp_path / "x" / "semipark"
+
+
+def test_a_step_failed_in_c_is_redone_by_the_python_chain(planned: dict,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    scenario, path = planned["paper-perpendicular"]
+    _, ref_run = _loop(scenario, path, "rti", 3.0)
+    settings = dataclasses.replace(tracker_settings(scenario), solver="rti-c", max_time_s=3.0)
+    params = scenario.vehicle_params()
+    tracker = NmpcTracker(params, settings)
+    calls = {"c": 0}
+    iterate = tracker._c_step.iterate
+
+    def failing(*args):
+        calls["c"] += 1
+        flag, w, it, codes = iterate(*args)
+        return (4, w, it, codes) if calls["c"] % 3 == 0 else (flag, w, it, codes)
+
+    monkeypatch.setattr(tracker._c_step, "iterate", failing)
+    reference = Reference(path, slot_of(scenario), params, settings)
+    c_run = run(reference, tracker, scenario_plant(scenario), envelope=False)
+    assert calls["c"] >= 30
+    np.testing.assert_allclose(c_run.inputs, ref_run.inputs, rtol=1e-9, atol=1e-12)
+    assert list(c_run.step_status) == list(ref_run.step_status)

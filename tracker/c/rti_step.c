@@ -117,21 +117,34 @@ static int any_nonzero(const casadi_real* v, int n) {
     return 0;
 }
 
-/* The SQP iterations from w; 0 on success (w updated), else the failing QP's code. */
-static int rti_iterations(rti_memory* m, casadi_real* w, const casadi_real* p,
-                          const casadi_real* lbx, const casadi_real* ubx, int iterations,
-                          int* done) {
-    if (m->have_lam) {
-        memcpy(qlam_x, m->lam_x, sizeof qlam_x);
-        memcpy(qlam_a, m->lam_a, sizeof qlam_a);
+int rti_guess(const casadi_real* w_prev, const casadi_real* p, const casadi_real* lbx,
+              const casadi_real* ubx, casadi_real* guess) {
+    if (w_prev) {
+        if (guess != w_prev) memcpy(guess, w_prev, sizeof(casadi_real) * RTI_NW);
+        shift_plan(guess);
+    } else {
+        initial_guess(p, guess);
+    }
+    memcpy(guess + IX(0, 0), p + RTI_P_X0, sizeof(casadi_real) * RTI_NX);
+    for (int i = 0; i < RTI_NW; ++i) guess[i] = fmin(fmax(guess[i], lbx[i]), ubx[i]);
+    return 0;
+}
+
+int rti_iterate(casadi_real* w, const casadi_real* p, const casadi_real* lbx,
+                const casadi_real* ubx, casadi_real* lam_x, casadi_real* lam_a, int* have_lam,
+                int* iterations, int* codes) {
+    const int max_iter = *iterations;
+    if (*have_lam) {
+        memcpy(qlam_x, lam_x, sizeof qlam_x);
+        memcpy(qlam_a, lam_a, sizeof qlam_a);
         shift_multipliers(qlam_x, qlam_a);
     } else {
         memset(qlam_x, 0, sizeof qlam_x);
         memset(qlam_a, 0, sizeof qlam_a);
     }
-    m->have_lam = 0;
-    for (int it = 1; it <= iterations; ++it) {
-        *done = it;
+    *have_lam = 0;
+    for (int it = 1; it <= max_iter; ++it) {
+        *iterations = it;
         arg[0] = w; arg[1] = p;
         res[0] = h_nz; res[1] = grad; res[2] = a_nz; res[3] = gval;
         qp_data(arg, res, iw, work, 0);
@@ -145,17 +158,19 @@ static int rti_iterations(rti_memory* m, casadi_real* w, const casadi_real* p,
         }
         int warm = any_nonzero(qlam_x, RTI_NW) || any_nonzero(qlam_a, RTI_NG);
         int flag = qp_attempt(warm);
+        codes[0] = flag;
+        codes[1] = RTI_NOT_TRIED;
         if (flag && warm) {
             memset(qlam_x, 0, sizeof qlam_x);
             memset(qlam_a, 0, sizeof qlam_a);
-            flag = qp_attempt(0);
+            flag = codes[1] = qp_attempt(0);
         }
         if (flag) return flag;
         memcpy(qlam_x, sol_lam_x, sizeof qlam_x);
         memcpy(qlam_a, sol_lam_a, sizeof qlam_a);
-        memcpy(m->lam_x, qlam_x, sizeof qlam_x);
-        memcpy(m->lam_a, qlam_a, sizeof qlam_a);
-        m->have_lam = 1;
+        memcpy(lam_x, qlam_x, sizeof qlam_x);
+        memcpy(lam_a, qlam_a, sizeof qlam_a);
+        *have_lam = 1;
         casadi_real step = 0.0;
         for (int i = 0; i < RTI_NW; ++i) {
             w[i] += dw[i];
@@ -181,20 +196,14 @@ int rti_step(rti_memory* m, const casadi_real* p, int phase, casadi_real* u,
         ubx[IU(k, 0)] = RTI_SPEED_HI[phase];
     }
     int cold = !m->have_plan || phase != m->phase;
-    if (cold) {
-        m->have_lam = 0;  /* a cold start has no active set to start from */
-        initial_guess(p, guess);
-    } else {
-        memcpy(guess, m->w, sizeof guess);
-        shift_plan(guess);
-    }
-    memcpy(guess + IX(0, 0), p + RTI_P_X0, sizeof(casadi_real) * RTI_NX);
-    for (int i = 0; i < RTI_NW; ++i) guess[i] = fmin(fmax(guess[i], lbx[i]), ubx[i]);
-    int done = 0;
-    int flag = rti_iterations(m, guess, p, lbx, ubx, cold ? RTI_WARMUP_ITERATIONS : 1, &done);
+    if (cold) m->have_lam = 0;  /* a cold start has no active set to start from */
+    rti_guess(cold ? 0 : m->w, p, lbx, ubx, guess);
+    int codes[2];
+    *iterations = cold ? RTI_WARMUP_ITERATIONS : 1;
+    int flag = rti_iterate(guess, p, lbx, ubx, m->lam_x, m->lam_a, &m->have_lam, iterations,
+                           codes);
     int finite = 1;
     for (int i = 0; i < RTI_NW; ++i) finite &= isfinite(guess[i]) ? 1 : 0;
-    *iterations = done;
     if (!flag && finite) {
         m->failures = 0;
         memcpy(m->w, guess, sizeof guess);
