@@ -15,7 +15,7 @@ from scenarios.errors import InputError
 from scenarios.loader import DEFAULT_SCENARIO, bundled_names, load
 from scenarios.outputs import check_writable_file, prepare_out_dir
 from scenarios.schema import Scenario
-from tracker.compiler import CompilerNotFoundError
+from tracker.compiler import CompileError, CompilerNotFoundError
 
 if TYPE_CHECKING:
     from scenarios.pipeline import CaseOutcome
@@ -226,7 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return int(args.func(args))
-    except (InputError, CompilerNotFoundError) as exc:  # the latter: solver 'rti-c'
+    except (InputError, CompilerNotFoundError, CompileError) as exc:  # the C ones: 'rti-c'
         print(f"semipark: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

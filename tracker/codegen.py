@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from tracker.compiler import CompilerNotFoundError, find_compiler
+from tracker.compiler import CompileError, CompilerNotFoundError, find_compiler
 
 __all__ = ["CACHE_ENV", "CFLAGS_ENV", "DEFAULT_CFLAGS", "CompileError", "CompilerNotFoundError",
            "build", "cache_dir", "cflags", "compile_library", "find_compiler", "generate"]
@@ -40,10 +40,6 @@ DEFAULT_CFLAGS = ("-O1",)
 _FIXED_FLAGS = ("-fPIC", "-shared", "-ffp-contract=off")
 """Always: a shared library, and no fused multiply-add contraction, so the compiled
 arithmetic rounds exactly like CasADi's own evaluation."""
-class CompileError(RuntimeError):
-    """The C compiler failed, or the compiled library does not answer like its Functions."""
-
-
 def cflags() -> tuple[str, ...]:
     """Optimisation flags: ``$SEMIPARK_CFLAGS`` split like a shell, else the default."""
     env = os.environ.get(CFLAGS_ENV, "").strip()
@@ -161,7 +157,14 @@ def build(functions: Sequence[ca.Function], name: str, cache: Path | None = None
             return _load(library, functions), library
         except Exception:  # stale or corrupted: rebuilt below, never a crash
             library.unlink(missing_ok=True)
-    cache.mkdir(parents=True, exist_ok=True)
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=cache, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        raise CompileError(f"cache directory {cache}: cannot write there "
+                           f"({exc.strerror or exc}); set {CACHE_ENV} to a writable "
+                           f"directory") from None
     with tempfile.TemporaryDirectory(dir=cache, prefix=".gen-") as tmp:
         sources = [generate(functions, name, Path(tmp))]
         for file, body in extra.items():

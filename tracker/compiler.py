@@ -40,3 +40,7 @@ def find_compiler() -> list[str]:
     raise CompilerNotFoundError(
         f"no C compiler found: CC is not set and none of {', '.join(COMPILERS)} is on PATH; "
         f"install one (e.g. apt-get install gcc) or set CC (needed by tracker.solver 'rti-c')")
+
+
+class CompileError(RuntimeError):
+    """The C compiler failed, or the compiled library does not answer like its Functions."""

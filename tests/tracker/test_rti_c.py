@@ -150,3 +150,10 @@ def test_a_step_failed_in_c_is_redone_by_the_python_chain(planned: dict,
     assert calls["c"] >= 30
     np.testing.assert_allclose(c_run.inputs, ref_run.inputs, rtol=1e-9, atol=1e-12)
     assert list(c_run.step_status) == list(ref_run.step_status)
+
+
+def test_an_unwritable_cache_is_a_clear_error(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(codegen.CompileError, match=r"cache directory .*file/sub: cannot write"):
+        codegen.build(_tiny_functions(), "tiny", blocker / "sub")
