@@ -192,8 +192,8 @@ class NmpcTracker:
         self.library: Path | None = None
         """'rti-c': the compiled library the step's Functions come from."""
         self.rti_functions: dict[str, ca.Function] = {}
-        self._c_step: Any = None  # 'rti-c': the compiled step (tracker.rti_c.CStep)
         """'rti', 'rti-c': the step's Functions by role (interpreted), for C export."""
+        self._c_step: Any = None  # 'rti-c': the compiled step (tracker.rti_c.CStep)
         self._build(self._F, N)
         # Square roots of each phase's weights, in the parameter layout (Qp, Rp, Qt, Rt).
         self._sqrt_weights = {}

@@ -55,7 +55,9 @@ class CStep:
     """
 
     def __init__(self, library: Path, nw: int, ng: int) -> None:
-        lib = ctypes.CDLL(str(library))
+        # PyDLL: the GIL stays held during a call, so two trackers in two threads never
+        # share the step's static work space at once.
+        lib = ctypes.PyDLL(str(library))
         self._guess = lib.rti_guess
         self._guess.restype = ctypes.c_int
         self._guess.argtypes = [ctypes.c_void_p, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]

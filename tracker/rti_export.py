@@ -11,6 +11,7 @@ this formulation), a ``Makefile`` and ``main.c``, which runs a recorded closed-l
 from __future__ import annotations
 
 import shutil
+import textwrap
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -73,7 +74,8 @@ def header_text(tracker: NmpcTracker) -> str:
         " * The parameter vector p (RTI_NP values) packs, at the offsets RTI_P_<NAME>:",
     ]
     for name, sl in tracker._pslices.items():
-        lines.append(f" *   {name} [{sl.start}, {sl.stop}): {PARAMETER_MEANING[name]}")
+        text = f"{name} [{sl.start}, {sl.stop}): {PARAMETER_MEANING[name]}"
+        lines += textwrap.wrap(text, 92, initial_indent=" *   ", subsequent_indent=" *       ")
     lines += [
         " * Phases: " + ", ".join(f"{i} {ph}" for i, ph in enumerate(PHASES)) + " (weights",
         " * and speed direction; a phase change starts cold).",
