@@ -3,8 +3,9 @@
     python benchmarks/run_all.py [--quick]        # or: make bench
 
 1. planner: per model, median planning time and the ratio to a brute-force grid search;
-2. NMPC: semipark's IPOPT default and its real-time option against do-mpc, forward and reverse;
-3. study scaling: the same cases on 1 and 2 worker processes.
+2. NMPC: semipark's IPOPT default, its real-time option and that option in C against do-mpc,
+   forward and reverse, and the exported C program's own step time;
+3. study scaling: the same cases on 1 and 2 worker processes, and with rti against rti-c.
 
 Each benchmark runs as its own process (so one's solver caches and threads cannot distort
 another's timings) and hands its numbers back as JSON.
@@ -53,9 +54,11 @@ def _planner_rows(numbers: dict[str, Any]) -> list[tuple[str, str, str]]:
 def _nmpc_rows(numbers: dict[str, Any]) -> list[tuple[str, str, str]]:
     rows = []
     for name, c in numbers["controllers"].items():
+        tail = (f"max err {c['max_err_m']:.4f} m" if "max_err_m" in c else
+                f"replayed by the C case runner, max |du| {c['max_abs_du']:.2g}")
         rows.append((f"nmpc {numbers['phase']} {name}", f"{c['median_ms']:.2f} ms",
                      f"p99 {c['p99_ms']:.2f} ms, {c['speedup_vs_do_mpc']:.1f}x vs do-mpc, "
-                     f"max err {c['max_err_m']:.4f} m"))
+                     + tail))
     return rows
 
 
@@ -68,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     forward = _run("bench_nmpc.py", "--phase", "forward")
     reverse = _run("bench_nmpc.py", "--phase", "reverse")
     study = _run("bench_study.py", *quick)
+    solvers = _run("bench_study.py", "--solvers", "rti,rti-c", *quick)
     rows = _planner_rows(planner) + _nmpc_rows(forward) + _nmpc_rows(reverse)
     rows.append((f"study {study['cases']} cases, 2 vs 1 workers",
                  f"{study['wall_2_workers_s']:.1f} s",
@@ -75,6 +79,12 @@ def main(argv: list[str] | None = None) -> int:
                  f"{study['identical_results']}, machinery overhead "
                  f"{100 * study['machinery_overhead_fraction']:.1f} %, outside solver calls "
                  f"{100 * study['outside_solves_fraction_median']:.1f} %"))
+    base = solvers["solvers"]["rti"]["case_time_mean_s"]
+    for name, r in solvers["solvers"].items():
+        rows.append((f"study {solvers['cases_per_solver']} cases, tracker.solver {name}",
+                     f"{r['case_time_median_s']:.2f} s",
+                     f"{r['case_time_mean_s'] / base:.3f}x rti's mean time per case, outside "
+                     f"the controller {100 * r['outside_controller_fraction_median']:.1f} %"))
     width = max(len(r[0]) for r in rows)
     print("\n| benchmark | median | ratios and notes |\n|---|---|---|")
     for label, median, detail in rows:
