@@ -19,7 +19,7 @@ import os
 import shlex
 import subprocess
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import casadi as ca
@@ -55,21 +55,29 @@ def cache_dir() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "semipark"
 
 
-def generate(functions: Sequence[ca.Function], name: str, out_dir: Path) -> Path:
+Transform = Callable[[str], str]
+"""An edit of the generated C source (applied before hashing and compiling)."""
+
+
+def generate(functions: Sequence[ca.Function], name: str, out_dir: Path,
+             transform: Transform | None = None) -> Path:
     """Write ``name.c`` and ``name.h`` holding ``functions`` into ``out_dir``; the C path."""
     cg = ca.CodeGenerator(f"{name}.c", {"with_header": True})
     for fun in functions:
         cg.add(fun)
     cg.generate(str(out_dir) + os.sep)
-    return out_dir / f"{name}.c"
+    path = out_dir / f"{name}.c"
+    if transform is not None:
+        path.write_text(transform(path.read_text(encoding="utf-8")), encoding="utf-8")
+    return path
 
 
-def _source(functions: Sequence[ca.Function], name: str) -> str:
+def _source(functions: Sequence[ca.Function], name: str, transform: Transform | None) -> str:
     cg = ca.CodeGenerator(f"{name}.c")
     for fun in functions:
         cg.add(fun)
     text: str = cg.dump()
-    return text
+    return text if transform is None else transform(text)
 
 
 def compile_library(sources: Sequence[Path], target: Path, compiler: Sequence[str],
@@ -122,7 +130,8 @@ def _load(library: Path, functions: Sequence[ca.Function]) -> dict[str, ca.Funct
 
 
 def build(functions: Sequence[ca.Function], name: str, cache: Path | None = None,
-          extra: Mapping[str, str] | None = None) -> tuple[dict[str, ca.Function], Path]:
+          extra: Mapping[str, str] | None = None,
+          transform: Transform | None = None) -> tuple[dict[str, ca.Function], Path]:
     """Compiled counterparts of ``functions`` (by name) and the library they come from.
 
     Parameters
@@ -135,6 +144,8 @@ def build(functions: Sequence[ca.Function], name: str, cache: Path | None = None
         The cache directory (default :func:`cache_dir`).
     extra
         More files by name (headers, C sources, compiled along), part of the cache key.
+    transform
+        An edit of the generated source, e.g. :func:`tracker.qrqp_memo.patch`.
 
     Raises
     ------
@@ -146,7 +157,7 @@ def build(functions: Sequence[ca.Function], name: str, cache: Path | None = None
     cache = cache_dir() if cache is None else cache
     compiler, flags = find_compiler(), cflags()
     extra = dict(extra or {})
-    text = _source(functions, name)
+    text = _source(functions, name, transform)
     version = str(getattr(ca, "__version__", "unknown"))
     parts = [text, version, shlex.join(compiler), shlex.join((*flags, *_FIXED_FLAGS))]
     parts += [f"{file}\0{body}" for file, body in sorted(extra.items())]
@@ -166,7 +177,7 @@ def build(functions: Sequence[ca.Function], name: str, cache: Path | None = None
                            f"({exc.strerror or exc}); set {CACHE_ENV} to a writable "
                            f"directory") from None
     with tempfile.TemporaryDirectory(dir=cache, prefix=".gen-") as tmp:
-        sources = [generate(functions, name, Path(tmp))]
+        sources = [generate(functions, name, Path(tmp), transform)]
         for file, body in extra.items():
             (Path(tmp) / file).write_text(body, encoding="utf-8")
             if file.endswith(".c"):

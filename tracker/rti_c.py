@@ -6,12 +6,15 @@ Functions and the hand-written step around them (``tracker/c/rti_step.c``, also 
 ``semipark export-tracker`` ships): the tracker calls the step's warm start and SQP iterations
 through ctypes (:class:`CStep`), one call each per control step. A step that fails there is
 redone by the Python chain on the compiled Functions, which adds the OSQP retry (the rare
-path; CasADi generates no C for OSQP) and gives the same statuses as ``rti``.
+path; CasADi generates no C for OSQP) and gives the same statuses as ``rti``. The generated
+qrqp gets one edit, a memo that skips refactorising an unchanged KKT matrix
+(:mod:`tracker.qrqp_memo`; same factors, same answers).
 """
 
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from tracker.codegen import build
+from tracker.qrqp_memo import patch
 
 if TYPE_CHECKING:
     from tracker.nmpc import NmpcTracker
@@ -120,10 +124,20 @@ def compiled(tracker: NmpcTracker,
         raise ValueError(f"RTI functions need distinct names, got {names}")
     extra = {"rti_step.h": header_text(tracker), "rti_data.c": data_text(tracker),
              "rti_step.c": (C_DIR / "rti_step.c").read_text(encoding="utf-8")}
-    loaded, library = build(ordered, LIBRARY_NAME, cache, extra)
+    loaded, library = build(ordered, LIBRARY_NAME, cache, extra, source_transform(tracker))
     step = CStep(library, tracker._nw, tracker._lbg.size)
     return ({role: loaded[f.name()] for role, f in zip(ROLES, ordered, strict=True)}, library,
             step)
+
+
+def source_transform(tracker: NmpcTracker) -> Callable[[str], str]:
+    """The edit of the step's generated C: qrqp's KKT memo (:mod:`tracker.qrqp_memo`)."""
+    nz = tracker._nw + tracker._lbg.size
+
+    def transform(source: str) -> str:
+        return patch(source, nz)[0]
+
+    return transform
 
 
 def qp_outcome(code: int) -> tuple[bool, str]:

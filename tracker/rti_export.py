@@ -22,7 +22,7 @@ import numpy as np
 from tracker import nmpc
 from tracker.codegen import DEFAULT_CFLAGS, generate
 from tracker.nmpc import NmpcTracker
-from tracker.rti_c import LIBRARY_NAME, ROLES
+from tracker.rti_c import LIBRARY_NAME, ROLES, source_transform
 from tracker.settings import PHASES
 from vehicle.kinematics import NU, NX
 
@@ -190,7 +190,8 @@ def write_package(tracker: NmpcTracker, out: Path) -> list[Path]:
     """
     if not tracker.rti_functions or tracker.settings.qp_solver != "qrqp":
         raise ValueError("the C export needs solver 'rti' or 'rti-c' with qp_solver 'qrqp'")
-    generate([tracker.rti_functions[role] for role in ROLES], LIBRARY_NAME, out)
+    generate([tracker.rti_functions[role] for role in ROLES], LIBRARY_NAME, out,
+             source_transform(tracker))
     written = [out / f"{LIBRARY_NAME}.c", out / f"{LIBRARY_NAME}.h"]
     for name, text in (("rti_step.h", header_text(tracker)), ("rti_data.c", data_text(tracker)),
                        ("Makefile", _MAKEFILE.format(cflags=" ".join(DEFAULT_CFLAGS),

@@ -157,3 +157,18 @@ def test_an_unwritable_cache_is_a_clear_error(tmp_path: Path) -> None:
     blocker.write_text("x")
     with pytest.raises(codegen.CompileError, match=r"cache directory .*file/sub: cannot write"):
         codegen.build(_tiny_functions(), "tiny", blocker / "sub")
+
+
+def test_the_kkt_memo_applies_to_this_casadi(params: VehicleParams) -> None:
+    from tracker import qrqp_memo
+    from tracker.rti_c import ROLES
+
+    tracker = NmpcTracker(params, TrackerSettings(solver="rti"))
+    cg = ca.CodeGenerator("probe.c")
+    for role in ROLES:
+        cg.add(tracker.rti_functions[role])
+    source = cg.dump()
+    patched, applied = qrqp_memo.patch(source, 430)
+    assert applied and patched.count("semipark_kkt_same(") == 2  # defined once, used once
+    assert qrqp_memo.patch("int main(void) { return 0; }", 430) == (
+        "int main(void) { return 0; }", False)
