@@ -1,11 +1,11 @@
 """CasADi Functions as compiled C: generated, compiled once, cached, loaded back.
 
 The C source CasADi generates for a set of Functions determines them completely, so its hash
-(with the casadi version, the compiler and its flags) names the shared library in a per-user
-cache directory. A library that is missing, does not load, or answers a probe call
-differently from the Functions it was built from is (re)built; the compiled file is written
-under a temporary name and renamed into place, so concurrent processes (study workers) never
-load half a file.
+(with any extra sources, the casadi version, the compiler and its flags) names the shared
+library in a per-user cache directory. A library that is missing, does not load, or answers
+a probe call differently from the Functions it was built from is (re)built; the compiled
+file is written under a temporary name and renamed into place, so concurrent processes
+(study workers) never load half a file.
 
 Environment: ``CC`` (the compiler, e.g. ``clang`` or ``gcc-12``), ``SEMIPARK_CACHE_DIR`` (the
 cache directory; default ``$XDG_CACHE_HOME/semipark`` or ``~/.cache/semipark``),
@@ -40,6 +40,8 @@ DEFAULT_CFLAGS = ("-O1",)
 _FIXED_FLAGS = ("-fPIC", "-shared", "-ffp-contract=off")
 """Always: a shared library, and no fused multiply-add contraction, so the compiled
 arithmetic rounds exactly like CasADi's own evaluation."""
+
+
 def cflags() -> tuple[str, ...]:
     """Optimisation flags: ``$SEMIPARK_CFLAGS`` split like a shell, else the default."""
     env = os.environ.get(CFLAGS_ENV, "").strip()

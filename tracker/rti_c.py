@@ -43,42 +43,59 @@ _QRQP_RETURN = {
 }
 """Return codes of CasADi's generated qrqp, as the interpreted solver's status strings."""
 
-_DOUBLES = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
-_INT = ctypes.POINTER(ctypes.c_int)
+_PTR = ctypes.c_void_p
+
+
+def _address(arr: np.ndarray, size: int) -> int:
+    """The data address of a float64, C-contiguous array of ``size`` values (the C side reads
+    exactly that many: anything else is refused, never passed on)."""
+    if arr.dtype != np.float64 or not arr.flags.c_contiguous or arr.size != size:
+        raise ValueError(f"expected {size} contiguous float64 values, got {arr.dtype} "
+                         f"{arr.shape}")
+    address: int = arr.__array_interface__["data"][0]
+    return address
 
 
 class CStep:
     """The compiled step's warm start and SQP iterations, on preallocated buffers.
 
+    Arguments travel as raw addresses (checked by :func:`_address`): ctypes' array
+    conversions cost more than the warm start itself.
+
     Parameters
     ----------
     library
         The shared library holding ``rti_guess`` and ``rti_iterate``.
-    nw, ng
-        Sizes of the decision vector and of the constraints.
+    nw, ng, n_params
+        Sizes of the decision vector, of the constraints and of the parameter vector.
     """
 
-    def __init__(self, library: Path, nw: int, ng: int) -> None:
+    def __init__(self, library: Path, nw: int, ng: int, n_params: int) -> None:
         # PyDLL: the GIL stays held during a call, so two trackers in two threads never
         # share the step's static work space at once.
         lib = ctypes.PyDLL(str(library))
         self._guess = lib.rti_guess
         self._guess.restype = ctypes.c_int
-        self._guess.argtypes = [ctypes.c_void_p, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]
+        self._guess.argtypes = [_PTR] * 5
         self._iterate = lib.rti_iterate
         self._iterate.restype = ctypes.c_int
-        self._iterate.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES,
-                                  _INT, _INT, _INT]
+        self._iterate.argtypes = [_PTR] * 9
+        self._nw, self._ng, self._np = nw, ng, n_params
         self.lam_x, self.lam_a = np.zeros(nw), np.zeros(ng)
-        self._have_lam, self._iters = ctypes.c_int(0), ctypes.c_int(0)
-        self._codes = (ctypes.c_int * 2)()
+        self._ints = np.zeros(4, dtype=np.intc)  # have_lam, iterations, codes[2]
+        base = self._ints.__array_interface__["data"][0]
+        size = self._ints.itemsize
+        self._int_ptrs = (base, base + size, base + 2 * size)
+        self._lam_ptrs = (_address(self.lam_x, nw), _address(self.lam_a, ng))
 
     def guess(self, w_prev: np.ndarray | None, p: np.ndarray, lbx: np.ndarray,
               ubx: np.ndarray) -> np.ndarray:
         """The warm start: ``w_prev`` shifted (None: cold), x_0 from ``p``, clipped."""
-        out = np.empty_like(lbx)
-        prev = None if w_prev is None else np.ascontiguousarray(w_prev, dtype=float)
-        self._guess(None if prev is None else prev.ctypes.data, p, lbx, ubx, out)
+        nw = self._nw
+        out = np.empty(nw)
+        prev = None if w_prev is None else _address(w_prev, nw)
+        self._guess(prev, _address(p, self._np), _address(lbx, nw), _address(ubx, nw),
+                    _address(out, nw))
         return out
 
     def iterate(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
@@ -87,17 +104,14 @@ class CStep:
         """Up to ``iterations`` SQP iterations from ``w`` (copied); the return code, the
         iterate, the iterations done and the last QP's (warm, cold) attempt codes. On
         success :attr:`lam_x`, :attr:`lam_a` hold the last QP's multipliers."""
-        out = np.array(w, dtype=float)
-        if lam is None:
-            self._have_lam.value = 0
-        else:
+        nw, ints = self._nw, self._ints
+        out = np.array(w, dtype=np.float64)
+        if lam is not None:
             self.lam_x[:], self.lam_a[:] = lam
-            self._have_lam.value = 1
-        self._iters.value = iterations
-        flag = self._iterate(out, p, lbx, ubx, self.lam_x, self.lam_a,
-                             ctypes.byref(self._have_lam), ctypes.byref(self._iters),
-                             self._codes)
-        return int(flag), out, int(self._iters.value), (self._codes[0], self._codes[1])
+        ints[0], ints[1] = lam is not None, iterations
+        flag = self._iterate(_address(out, nw), _address(p, self._np), _address(lbx, nw),
+                             _address(ubx, nw), *self._lam_ptrs, *self._int_ptrs)
+        return int(flag), out, int(ints[1]), (int(ints[2]), int(ints[3]))
 
 
 def compiled(tracker: NmpcTracker,
@@ -125,7 +139,7 @@ def compiled(tracker: NmpcTracker,
     extra = {"rti_step.h": header_text(tracker), "rti_data.c": data_text(tracker),
              "rti_step.c": (C_DIR / "rti_step.c").read_text(encoding="utf-8")}
     loaded, library = build(ordered, LIBRARY_NAME, cache, extra, source_transform(tracker))
-    step = CStep(library, tracker._nw, tracker._lbg.size)
+    step = CStep(library, tracker._nw, tracker._lbg.size, tracker._np)
     return ({role: loaded[f.name()] for role, f in zip(ROLES, ordered, strict=True)}, library,
             step)
 
