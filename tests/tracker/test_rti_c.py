@@ -15,10 +15,11 @@ from scenarios.convert import plant as scenario_plant
 from scenarios.convert import tracker_settings
 from scenarios.loader import bundled_names, load
 from scenarios.pipeline import plan_scenario, sampled_path, slot_of
+from tests.tracker.conftest import straight_path
 from tracker import codegen
 from tracker.closed_loop import run
 from tracker.nmpc import NmpcTracker
-from tracker.reference import Reference
+from tracker.reference import Reference, Slot
 from tracker.settings import TrackerSettings
 from vehicle.params import VehicleParams
 
@@ -172,3 +173,46 @@ def test_the_kkt_memo_applies_to_this_casadi(params: VehicleParams) -> None:
     assert applied and patched.count("semipark_kkt_same(") == 2  # defined once, used once
     assert qrqp_memo.patch("int main(void) { return 0; }", 430) == (
         "int main(void) { return 0; }", False)
+
+
+@pytest.fixture(scope="module")
+def c_and_python(params: VehicleParams) -> tuple[NmpcTracker, NmpcTracker]:
+    """An 'rti-c' and an 'rti' tracker of the default formulation (compiled once)."""
+    return (NmpcTracker(params, TrackerSettings(solver="rti-c")),
+            NmpcTracker(params, TrackerSettings(solver="rti")))
+
+
+def _line_steps(tracker: NmpcTracker, params: VehicleParams, bad: str, n: int = 4):
+    path = straight_path(0.0, 0.0, 0.0, 40.0)
+    ref = Reference(path, Slot(x_m=45.0, y_m=0.0, heading_deg=0.0), params, tracker.settings)
+    x = np.array([0.0, 0.1, 0.0, 0.0, 0.0])
+    phase = ref.phase("forward", x)
+    tracker.reset()
+    out, v = [], 0.0
+    for k in range(n):
+        meas = x.copy()
+        if k == n - 2 and bad == "measurement":
+            meas[1] = np.nan
+        if k == n - 2 and bad == "plan":
+            tracker._w[tracker._ix[5, 1]] = np.nan  # y of stage 5 of the stored plan
+        sr = tracker.step(meas, phase.window(k * tracker.dt, tracker.N, tracker.dt), "forward",
+                          v)
+        out.append(sr)
+        v = float(sr.u[0])
+    return out
+
+
+@pytest.mark.parametrize("bad", ["measurement", "plan"])
+def test_nan_faults_are_handled_like_rti(bad: str, params: VehicleParams,
+                                         c_and_python: tuple[NmpcTracker, NmpcTracker]) -> None:
+    c_steps, py_steps = (_line_steps(t, params, bad) for t in c_and_python)
+    for c, py in zip(c_steps, py_steps, strict=True):
+        assert (c.success, c.fallback) == (py.success, py.fallback)
+        # A failed step's status may differ: the interpreted qrqp refuses NaN bounds before
+        # solving, the generated one fails in the solve and the OSQP retry refuses them.
+        assert c.status == py.status or not (c.success or py.success)
+        np.testing.assert_array_equal(c.u, py.u)
+        assert np.all(np.isfinite(c.u))
+    assert c_steps[-1].success  # recovered at once
+    if bad == "measurement":
+        assert not c_steps[-2].success and c_steps[-2].fallback
