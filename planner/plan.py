@@ -42,11 +42,12 @@ import numpy as np
 from planner import metrics
 from planner.curves import BSpline, PiecewiseBezier
 from planner.dubins import DubinsPath, dubins_candidates, dubins_lower_bound
+from planner.legs import Leg
 from planner.problem import PlanningProblem, SolveOutcome, get_problem
 from planner.settings import PlanSettings, PlanTask
 from planner.smooth_ocp import OcpSolution, get_smooth_ocp, quintic_chain
 
-__all__ = ["PlanError", "PlanResult", "plan"]
+__all__ = ["PlanError", "PlanResult", "plan", "plan_path"]
 
 RADIUS_REL_TOL = 1e-4
 """Certified radius must be >= R_min·(1 - RADIUS_REL_TOL) (the certificate's own gap)."""
@@ -96,6 +97,15 @@ class PlanResult:
     violations: dict[str, float] = field(default_factory=dict)
     """Worst violation per named group, computed from the curve by planner.metrics."""
     dubins_word: str = ""
+    legs: tuple[Leg, ...] = ()
+    """The manoeuvre in driving order (when the task has a vehicle and a slot; see
+    :mod:`planner.legs`): for the paper manoeuvre the forward leg and the straight reverse."""
+    clearance_m: float = math.inf
+    """Certified minimum clearance over every leg's whole motion (m; inf: nothing to hit)."""
+    clearance_by_obstacle_m: dict[str, float] = field(default_factory=dict)
+    """Certified minimum clearance per obstacle name, ``"boundary"`` included (m)."""
+    max_hitch_deg: float = math.nan
+    """Certified bound on |ψ| over every leg (deg; NaN without legs)."""
 
     def raise_for_status(self) -> PlanResult:
         """Return ``self`` when successful, else raise :class:`PlanError` with the reason."""
@@ -127,6 +137,13 @@ class PlanResult:
             "max_sharpness_per_m2": num(self.max_sharpness_per_m2),
             "violations": {k: num(v) for k, v in self.violations.items()},
             "dubins_word": self.dubins_word,
+            "legs": [{"direction": leg.direction, "length_m": float(leg.length_m),
+                      "segments": _segments_json(leg.curve),
+                      "samples": leg.samples.as_dict()} for leg in self.legs],
+            "clearance_m": num(self.clearance_m),
+            "clearance_by_obstacle_m": {k: num(v)
+                                        for k, v in self.clearance_by_obstacle_m.items()},
+            "max_hitch_deg": num(self.max_hitch_deg),
         }
 
     def sample(self, ds: float = 0.25) -> dict[str, np.ndarray]:
@@ -426,6 +443,20 @@ def _plan_g2_hybrid(task: PlanTask, settings: PlanSettings, paths: list[DubinsPa
 
 
 def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
+    """Plan ``task`` with ``settings``; never raises on a bad task.
+
+    Without ``task.vehicle`` and ``task.slot`` this is the forward leg alone
+    (:func:`plan_path`); with them the whole manoeuvre as legs, certified for the hitch limit
+    and, in a yard, for clearance (:func:`planner.manoeuvre.plan_manoeuvre`).
+    """
+    if task.vehicle is None or task.slot is None:
+        return plan_path(task, settings)
+    from planner.manoeuvre import plan_manoeuvre  # it builds on plan_path
+
+    return plan_manoeuvre(task, settings or PlanSettings())
+
+
+def plan_path(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
     """Plan the forward leg for ``task`` with ``settings``; never raises on a bad task.
 
     The problem is solved in a frame whose origin is the start (map or UTM coordinates would

@@ -20,6 +20,7 @@ from types import MappingProxyType
 from typing import Any, Literal, get_args
 
 from vehicle.params import VehicleParams
+from vehicle.yard import Slot, Yard
 
 __all__ = [
     "CONTINUITIES",
@@ -79,19 +80,48 @@ class PlanTask:
     """Signed path curvature at the start (1/m) = tan(δ0)/L0; used by ``continuity="g2"``."""
     min_radius_m: float = 15.0
     """Minimum turning radius R_min (m); the certified radius must not be below it."""
+    vehicle: VehicleParams | None = None
+    """The rig (lengths, bodies, hitch limit). With ``slot`` it makes :func:`planner.plan`
+    return the manoeuvre's legs with certified clearance and hitch; None: the path only."""
+    start_hitch_rad: float = 0.0
+    """Hitch angle ψ = θ0 − θ1 at the start (rad): where the trailer integration begins."""
+    yard: Yard | None = None
+    """Obstacles, boundary and clearance to keep (None or empty: the open plane)."""
+    slot: Slot | None = None
+    """The slot the manoeuvre ends in (the reverse leg's stop position is inside it)."""
+    stop_margin_m: float = 0.5
+    """The trailer's rear edge stops this far before the slot's back wall (m, >= 0)."""
+    straighten_hitch_deg: float = 1.0
+    """The forward leg drives on along the goal line until |ψ| is at most this (deg, > 0):
+    the trailer then counts as straight for the reverse leg."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start_xy", _xy("start_xy", self.start_xy))
         object.__setattr__(self, "goal_xy", _xy("goal_xy", self.goal_xy))
         for name in ("start_heading_rad", "goal_heading_rad", "heading_tolerance_rad",
-                     "start_curvature", "min_radius_m"):
+                     "start_curvature", "min_radius_m", "start_hitch_rad", "stop_margin_m",
+                     "straighten_hitch_deg"):
             object.__setattr__(self, name, _finite(name, getattr(self, name)))
+        for name, kind in (("vehicle", VehicleParams), ("yard", Yard), ("slot", Slot)):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, kind):
+                raise ValueError(f"{name} must be a {kind.__name__} or None, got {value!r}")
+        if self.stop_margin_m < 0.0:
+            raise ValueError(f"stop_margin_m must be >= 0, got {self.stop_margin_m}")
+        if not 0.0 < self.straighten_hitch_deg < 90.0:
+            raise ValueError(
+                f"straighten_hitch_deg must be in (0, 90), got {self.straighten_hitch_deg}")
         if self.heading_tolerance_rad < 0.0:
             raise ValueError(
                 f"heading_tolerance_rad must be >= 0, got {self.heading_tolerance_rad}"
             )
         if self.min_radius_m <= 0.0:
             raise ValueError(f"min_radius_m must be > 0, got {self.min_radius_m}")
+
+    @property
+    def has_yard(self) -> bool:
+        """True when there is something to keep clear of."""
+        return self.yard is not None and not self.yard.is_empty
 
     @classmethod
     def from_degrees(
