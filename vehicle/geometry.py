@@ -76,3 +76,26 @@ def slot_walls(x_m: float, y_m: float, heading_deg: float, width_m: float,
 def min_clearance(envelope: BaseGeometry, obstacles: tuple[BaseGeometry, ...]) -> float:
     """Smallest distance from ``envelope`` to any obstacle; negative-free: 0 means contact."""
     return min(float(envelope.distance(o)) for o in obstacles)
+
+
+def _corners(body: BodyOutline, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Corners (N, 4, 2), counter-clockwise, of ``body`` at reference-axle poses (N,)."""
+    half = body.width_m / 2
+    local = np.array([[-body.rear_overhang_m, -half], [body.front_m, -half],
+                      [body.front_m, half], [-body.rear_overhang_m, half]])
+    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    return np.stack([x[:, None] + c * local[:, 0] - s * local[:, 1],
+                     y[:, None] + s * local[:, 0] + c * local[:, 1]], axis=-1)
+
+
+def tractor_corners(states: Any, params: VehicleParams) -> np.ndarray:
+    """Tractor outline corners (N, 4, 2), counter-clockwise, for states (N, 5) (or (5,))."""
+    s = np.asarray(states, dtype=float).reshape(-1, 5)
+    return _corners(params.tractor, s[:, 0], s[:, 1], s[:, 2])
+
+
+def trailer_corners(states: Any, params: VehicleParams) -> np.ndarray:
+    """Trailer outline corners (N, 4, 2), counter-clockwise, for states (N, 5) (or (5,))."""
+    s = np.asarray(states, dtype=float).reshape(-1, 5)
+    axle = trailer_axle(s, params.lengths)
+    return _corners(params.trailer, axle[:, 0], axle[:, 1], s[:, 3])
