@@ -13,10 +13,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
+import shapely
+from shapely.geometry import Polygon
 
-__all__ = ["BOUNDARY", "Obstacle", "Slot", "Yard", "box_polygon"]
+from vehicle.params import VehicleParams
+
+__all__ = ["BOUNDARY", "Obstacle", "Slot", "StartOverlap", "Yard", "YardError", "box_polygon",
+           "dock_yard", "start_overlaps"]
 
 BOUNDARY = "boundary"
 """The name under which the outside of the drivable boundary is reported."""
@@ -144,3 +150,224 @@ class Yard:
         """Obstacle names, then ``"boundary"`` when there is one (the report's keys)."""
         return tuple(o.name for o in self.obstacles) + ((BOUNDARY,) if self.boundary is not None
                                                         else ())
+
+
+class YardError(ValueError):
+    """A yard that cannot be laid out; ``key`` is the offending key relative to ``yard:``.
+
+    ``key`` reads like ``"stalls.width_m"``, ``"boundary"``, ``"obstacles[2]"``; the message
+    (``str(error)``) starts with it and says what is allowed.
+    """
+
+    def __init__(self, key: str, reason: str) -> None:
+        super().__init__(f"{key}: {reason}")
+        self.key = key
+        self.reason = reason
+
+
+class StartOverlap(NamedTuple):
+    """An obstacle (or the boundary) the start pose does not keep ``clearance_m`` from."""
+
+    name: str
+    """Obstacle name or ``"boundary"``."""
+    depth_m: float
+    """``clearance_m`` minus the least signed distance of the bodies to it (> 0): how far the
+    start pose falls short; above ``clearance_m`` the bodies overlap it by the excess."""
+
+
+def _simple_polygon(key: str, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    """Validated simple polygon: >= 3 finite points, not self-intersecting, with area."""
+    try:
+        pts = _as_polygon(key, points)
+    except ValueError as exc:
+        raise YardError(key, str(exc).split(": ", 1)[-1]) from None
+    shape = Polygon(pts)
+    if not shape.is_valid or shape.area <= 1e-12:
+        raise YardError(key, "the polygon is self-intersecting or has no area; allowed: a "
+                             "simple polygon, its points in order around it")
+    return pts
+
+
+def _single_ring(key: str, area: Any) -> np.ndarray:
+    """The exterior of a union that must be one polygon without holes (slivers ignored)."""
+    parts = [p for p in shapely.get_parts(area) if p.area > 1e-6]
+    if len(parts) != 1:
+        raise YardError(key, f"the drivable area (with the target slot) falls into {len(parts)} "
+                             "separate parts; allowed: one connected area that touches the slot")
+    holes = [r for r in parts[0].interiors if Polygon(r).area > 1e-6]
+    if holes:
+        raise YardError(key, f"the drivable area encloses {len(holes)} hole(s); allowed: a "
+                             "simple polygon (give islands as obstacles)")
+    ring = Polygon(parts[0].exterior).simplify(0.0)
+    return np.asarray(shapely.orient_polygons(ring).exterior.coords)[:-1]
+
+
+def _local_box(slot: Slot, along: tuple[float, float], side: tuple[float, float]) -> Polygon:
+    return shapely.box(along[0], side[0], along[1], side[1])
+
+
+def _to_world(slot: Slot, local: np.ndarray) -> np.ndarray:
+    return np.array([slot.to_world(a, b) for a, b in local])
+
+
+def _stall_numbers(left: int, right: int) -> list[int]:
+    for key, n in (("stalls.left", left), ("stalls.right", right)):
+        if not isinstance(n, int | np.integer) or n < 0:
+            raise YardError(key, f"{n!r}; allowed: a whole number >= 0")
+    return [*range(-right, 0), *range(1, left + 1)]
+
+
+def _parked(slot: Slot, k: int, width: float, parked: str,
+            vehicle: VehicleParams) -> list[Obstacle]:
+    """The parked trailer (and tractor) of stall k, rear at the stall's back, facing out."""
+    side = k * width
+    trailer = vehicle.trailer
+    axle = -slot.depth_m + trailer.rear_overhang_m
+    bodies = [(f"stall{k:+d}", axle + (trailer.front_m - trailer.rear_overhang_m) / 2, trailer)]
+    if parked == "rig":
+        rear_axle = axle + vehicle.trailer_wheelbase_m - vehicle.coupling_offset_m
+        tractor = vehicle.tractor
+        bodies.append((f"stall{k:+d}-tractor",
+                       rear_axle + (tractor.front_m - tractor.rear_overhang_m) / 2, tractor))
+    out = []
+    for name, centre, body in bodies:
+        x, y = slot.to_world(centre, side)
+        out.append(Obstacle(name, box_polygon(float(x), float(y), slot.heading_deg,
+                                              body.length_m, body.width_m)))
+    return out
+
+
+def _drivable(slot: Slot, apron_depth_m: float | None, apron_half_width_m: float | None,
+              boundary: Any, width: float, stalls: list[int]) -> np.ndarray | None:
+    """The drivable boundary: apron ∪ slot ∪ stalls (slot frame), or the user's ∪ slot."""
+    apron = {"apron_depth_m": apron_depth_m, "apron_half_width_m": apron_half_width_m}
+    given = [k for k, v in apron.items() if v is not None]
+    if boundary is not None and given:
+        raise YardError("boundary", f"given together with {given[0]}; allowed: either "
+                                    "'boundary' or 'apron_depth_m' and 'apron_half_width_m'")
+    if boundary is not None:
+        pts = _simple_polygon("boundary", boundary)
+        return _single_ring("boundary", Polygon(pts).union(Polygon(slot.polygon())))
+    if not given:
+        return None
+    for key in apron:
+        value = apron[key]
+        if value is None:
+            raise YardError(key, f"required with {given[0]}; allowed: both apron keys, "
+                                 "or 'boundary', or neither")
+        if not (math.isfinite(value) and value > 0):
+            raise YardError(key, f"{value!r}; allowed: a finite number > 0")
+    assert apron_depth_m is not None and apron_half_width_m is not None
+    half = slot.width_m / 2
+    pieces = [_local_box(slot, (0.0, apron_depth_m), (-apron_half_width_m, apron_half_width_m)),
+              _local_box(slot, (-slot.depth_m, 0.0), (-half, half))]
+    pieces += [_local_box(slot, (-slot.depth_m, 0.0), (k * width - width / 2,
+                                                       k * width + width / 2))
+               for k in stalls]
+    local = _single_ring("apron_depth_m", shapely.union_all(pieces))
+    return _to_world(slot, local)
+
+
+def _check_slot_free(slot: Slot, obstacles: Sequence[Obstacle], keys: Sequence[str]) -> None:
+    target = Polygon(slot.polygon())
+    for key, ob in zip(keys, obstacles, strict=True):
+        area = Polygon(ob.polygon).intersection(target).area
+        if area > 1e-9:
+            raise YardError(key, f"obstacle {ob.name!r} covers {area:.3g} m² of the target "
+                                 "slot; allowed: obstacles outside the slot")
+
+
+def dock_yard(slot: Slot, *, clearance_m: float, apron_depth_m: float | None = None,
+              apron_half_width_m: float | None = None, boundary: Any = None,
+              stall_width_m: float | None = None, left: int = 0, right: int = 0,
+              occupied: Sequence[int] = (), parked: str = "trailer",
+              parked_vehicle: VehicleParams | None = None,
+              obstacles: Sequence[Obstacle] = ()) -> Yard:
+    """A loading dock: the target slot, stalls beside it, parked neighbours, an apron.
+
+    Parameters
+    ----------
+    slot
+        The target slot (its frame: ``along`` out of the entrance, ``side`` to its left).
+    clearance_m
+        Clearance every body must keep (>= 0).
+    apron_depth_m, apron_half_width_m
+        The apron rectangle, ``along`` in [0, depth], ``side`` in [-half, +half]; give both,
+        or ``boundary``, or neither (the open plane).
+    boundary
+        Instead of the apron: the drivable area (n, 2) in world coordinates; the target slot
+        is added to it.
+    stall_width_m
+        Stall pitch (default: the slot's width); stall k is centred at side k · pitch.
+    left, right
+        Number of stalls on the slot's left (+k) and right (-k) side.
+    occupied
+        Stall numbers holding a parked vehicle (each in -right..-1, 1..left).
+    parked
+        ``"trailer"`` (a trailer body, rear at the stall's back) or ``"rig"`` (plus its
+        tractor straight ahead at the kingpin).
+    parked_vehicle
+        Whose bodies are parked (default ``VehicleParams()``).
+    obstacles
+        Further obstacles, appended after the generated ones.
+
+    Returns
+    -------
+    Yard
+        Obstacles ``stall+k`` / ``stall-k`` (``stall+k-tractor`` for a rig), then the given
+        ones; the boundary as one simple polygon (apron ∪ slot ∪ stalls, or boundary ∪ slot).
+
+    Raises
+    ------
+    YardError
+        With the key (``clearance_m``, ``boundary``, ``apron_depth_m``, ``stalls.width_m``,
+        ``stalls.left``/``right``/``occupied``/``parked``, ``obstacles[i]``) and what is allowed.
+    """
+    if not (math.isfinite(clearance_m) and clearance_m >= 0):
+        raise YardError("clearance_m", f"{clearance_m!r}; allowed: a finite number >= 0")
+    vehicle = parked_vehicle if parked_vehicle is not None else VehicleParams()
+    width = slot.width_m if stall_width_m is None else float(stall_width_m)
+    stalls = _stall_numbers(left, right)
+    need = vehicle.trailer.width_m + 2 * clearance_m
+    if stalls and not width >= need:
+        raise YardError("stalls.width_m", f"{width:g} m is narrower than the trailer plus twice "
+                                          f"the clearance; allowed: >= {need:g} m")
+    if parked not in ("trailer", "rig"):
+        raise YardError("stalls.parked", f"{parked!r}; allowed: 'trailer' or 'rig'")
+    bad = [k for k in occupied if k not in stalls]
+    if bad or len(set(occupied)) != len(occupied):
+        what = f"stall {bad[0]} does not exist" if bad else "a stall is listed twice"
+        raise YardError("stalls.occupied", f"{what}; allowed: distinct numbers from {stalls}")
+    ring = _drivable(slot, apron_depth_m, apron_half_width_m, boundary, width, stalls)
+    generated = [ob for k in occupied for ob in _parked(slot, k, width, parked, vehicle)]
+    for i, ob in enumerate(obstacles):
+        _simple_polygon(f"obstacles[{i}]", ob.polygon)
+    _check_slot_free(slot, generated + list(obstacles),
+                     ["stalls.occupied"] * len(generated)
+                     + [f"obstacles[{i}]" for i in range(len(obstacles))])
+    try:
+        return Yard(tuple(generated) + tuple(obstacles), ring, clearance_m)
+    except ValueError as exc:
+        raise YardError("obstacles", str(exc)) from None
+
+
+def start_overlaps(yard: Yard, state: Any, params: VehicleParams) -> list[StartOverlap]:
+    """Obstacles (and the boundary) the bodies at ``state`` overlap or come closer than
+    ``yard.clearance_m`` to, each with its shortfall, worst first.
+
+    Parameters
+    ----------
+    yard
+        The yard.
+    state
+        The start state (5,).
+    params
+        The vehicle.
+    """
+    from vehicle.distance import yard_signed_distances
+
+    dist = yard_signed_distances(np.asarray(state, dtype=float).reshape(1, 5), params, yard)
+    least = dist[:, :, 0].min(axis=0)
+    out = [StartOverlap(name, float(yard.clearance_m - d))
+           for name, d in zip(yard.names, least, strict=True) if d < yard.clearance_m]
+    return sorted(out, key=lambda o: -o.depth_m)
