@@ -1,0 +1,291 @@
+"""Signed distances and the clearance certified between samples, against dense shapely checks."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LinearRing, Polygon
+
+from tests.vehicle.dense_check import dense_clearance, integrate_path
+from vehicle.clearance import (
+    certify_hitch,
+    certify_path_clearance,
+    certify_trajectory_clearance,
+    certify_trajectory_hitch,
+    point_speed_bounds,
+)
+from vehicle.distance import (
+    BODIES,
+    body_rectangles,
+    rectangle_signed_distance,
+    yard_signed_distances,
+)
+from vehicle.geometry import tractor_corners, tractor_polygon, trailer_corners, trailer_polygon
+from vehicle.kinematics import rk4_step, trailer_axle
+from vehicle.params import VehicleParams
+from vehicle.yard import BOUNDARY, Obstacle, Yard, box_polygon
+
+PARAMS = VehicleParams()
+STRAIGHT = np.zeros(5)  # tractor rear axle at the origin facing +x, trailer in line
+
+
+def _yard(*polygons, boundary=None, clearance=0.3):
+    return Yard(tuple(Obstacle(f"o{i}", p) for i, p in enumerate(polygons)), boundary, clearance)
+
+
+def test_corners_match_the_shapely_outlines():
+    rng = np.random.default_rng(1)
+    states = rng.uniform(-5, 5, (20, 5))
+    for corners, poly in ((tractor_corners, tractor_polygon), (trailer_corners, trailer_polygon)):
+        got = corners(states, PARAMS)
+        for row, c in zip(states, got, strict=True):
+            assert np.allclose(c, np.asarray(poly(row, PARAMS).exterior.coords)[:-1],
+                               atol=1e-9)
+            assert Polygon(c).exterior.is_ccw
+
+
+def test_penetration_depth_of_overlapping_boxes_by_hand():
+    # Tractor spans x in [-1, 5.2], y in [-1.25, 1.25]; a 2 x 1 box centred at (6, 0) reaches
+    # 0.2 m into its front; a diamond's corner 0.1 m into its left side.
+    front = box_polygon(6.0, 0.0, 0.0, 2.0, 1.0)
+    diamond = box_polygon(2.0, 1.25 + math.sqrt(0.5) - 0.1, 45.0, 1.0, 1.0)
+    # the trailer (axle at x = 0.3 - 10) reaches back to x = -12.1: a box 0.35 m into its rear
+    behind = box_polygon(-12.1 - 1.0 + 0.35, 0.0, 0.0, 2.0, 4.0)
+    d = yard_signed_distances(STRAIGHT[None], PARAMS, _yard(front, diamond, behind))[:, :, 0]
+    assert d[0, 0] == pytest.approx(-0.2, abs=1e-12)
+    assert d[0, 1] == pytest.approx(-0.1, abs=1e-12)
+    assert d[1, 2] == pytest.approx(-0.35, abs=1e-12)
+    # apart: the tractor is 0.1 m from the trailer-side box, which overlaps the trailer
+    assert d[1, 0] > 0 and d[0, 2] > 0
+
+
+def test_gaps_match_shapely_and_overlaps_are_negative():
+    rng = np.random.default_rng(2)
+    states = np.column_stack([rng.uniform(-15, 15, (300, 2)), rng.uniform(-3, 3, (300, 2)),
+                              np.zeros(300)])
+    tri = np.array([[1.0, 2.0], [4.0, 1.0], [3.0, 5.0]])
+    box = box_polygon(-4.0, -3.0, 30.0, 3.0, 1.5)
+    d = yard_signed_distances(states, PARAMS, _yard(tri, box))
+    for b, poly in enumerate((tractor_polygon, trailer_polygon)):
+        shapes = [poly(s, PARAMS) for s in states]
+        for k, ob in enumerate((tri, box)):
+            ref = shapely.distance(np.array(shapes), Polygon(ob))
+            apart = ref > 1e-9
+            assert np.allclose(d[b, k, apart], ref[apart], atol=1e-9)
+            assert np.all(d[b, k, ~apart] <= 1e-9)
+            assert np.sum(~apart) > 0
+
+
+def test_boundary_distance_is_the_ring_distance_inside_and_negative_outside():
+    boundary = np.array([[-30, -30], [30, -30], [30, 30], [4, 30], [4, 8], [-4, 8], [-4, 30],
+                         [-30, 30]], dtype=float)
+    rng = np.random.default_rng(3)
+    states = np.column_stack([rng.uniform(-25, 25, (300, 2)), rng.uniform(-3, 3, (300, 2)),
+                              np.zeros(300)])
+    d = yard_signed_distances(states, PARAMS, _yard(boundary=boundary))[:, 0]
+    area, ring = Polygon(boundary), LinearRing(boundary)
+    for b, poly in enumerate((tractor_polygon, trailer_polygon)):
+        shapes = np.array([poly(s, PARAMS) for s in states])
+        inside = shapely.contains(area, shapes)
+        ref = shapely.distance(shapes, ring)
+        assert np.allclose(d[b, inside], ref[inside], atol=1e-9)
+        crosses = ~shapely.covers(area, shapes)
+        assert np.all(d[b, crosses] < 0) and crosses.sum() > 10 and inside.sum() > 10
+
+
+def test_pruning_keeps_every_minimum_and_stays_a_lower_bound():
+    rng = np.random.default_rng(4)
+    states = np.column_stack([rng.uniform(-30, 30, (2000, 2)), rng.uniform(-3, 3, (2000, 2)),
+                              np.zeros(2000)])
+    yard = _yard(*(box_polygon(*rng.uniform(-30, 30, 2), rng.uniform(0, 90), 2.0, 1.0)
+                   for _ in range(6)), boundary=box_polygon(0, 0, 10, 70, 70))
+    exact = yard_signed_distances(states, PARAMS, yard)
+    pruned = yard_signed_distances(states, PARAMS, yard, keep_within_m=3.0)
+    assert np.all(pruned <= exact + 1e-12)
+    assert np.array_equal(pruned.min(axis=(0, 2)), exact.min(axis=(0, 2)))
+    assert np.any(pruned < exact - 1.0)
+
+
+def test_rectangle_signed_distance_is_symmetric_in_the_polygon_start_vertex():
+    rect = body_rectangles(np.array([[0.0, 0.0, 0.3, 0.0, 0.0]]), PARAMS)[0]
+    poly = box_polygon(7.0, 2.0, 20.0, 2.0, 1.0)
+    ref = rectangle_signed_distance(rect, poly)
+    for shift in range(1, 4):
+        assert rectangle_signed_distance(rect, np.roll(poly, shift, axis=0)) == \
+            pytest.approx(ref, abs=1e-12)
+
+
+def test_point_speed_bounds_dominate_finite_differences():
+    rng = np.random.default_rng(5)
+    kmax = 0.18
+    for _ in range(200):
+        x = np.concatenate([rng.uniform(-5, 5, 3), [0.0], [0.0]])
+        x[3] = x[2] + rng.uniform(-1.2, 1.2)
+        kappa = rng.uniform(-kmax, kmax)
+        direction = rng.choice([-1.0, 1.0])
+        speed = direction * 1.0
+        x[4] = math.atan(kappa * PARAMS.tractor_wheelbase_m)
+        h = 1e-4
+        nxt = rk4_step(x, [speed, 0.0], PARAMS.lengths, h)
+        tractor, trailer = point_speed_bounds(kmax, PARAMS)
+        for corners, bound in ((tractor_corners, tractor), (trailer_corners, trailer)):
+            v = np.linalg.norm(corners(nxt, PARAMS) - corners(x, PARAMS), axis=-1) / h
+            assert v.max() <= float(bound) * (1 + 1e-6)
+
+
+def _grazing_motion(obstacle_gap=0.05):
+    """A left circle whose outer front corner passes a tiny wedge between two coarse samples."""
+    radius = 12.0
+    s, states = integrate_path((0.0, -radius, 0.0, 0.0), 12.0, 121, lambda _s: 1 / radius,
+                               PARAMS)
+    corner = np.hypot(radius + PARAMS.tractor.width_m / 2, PARAMS.tractor.front_m)
+    # on a left turn the outer corner is the front-right one, this far ahead of the axle
+    lead = math.atan2(PARAMS.tractor.front_m, radius + PARAMS.tractor.width_m / 2)
+    angle = 0.5 + lead                      # the corner passes it at s = 0.5 R = 6 m
+    r = corner + obstacle_gap
+    tip = np.array([r * math.sin(angle), -r * math.cos(angle)])
+    out = tip / np.linalg.norm(tip)
+    side = np.array([-out[1], out[0]])
+    wedge = np.array([tip, tip + 2.0 * out + 0.3 * side, tip + 2.0 * out - 0.3 * side])
+    return s, states, wedge
+
+
+def test_a_corner_grazed_between_samples_is_not_overstated():
+    s, states, wedge = _grazing_motion()
+    yard = _yard(wedge, clearance=0.0)
+    idx = np.array([0, 25, 55, 85, 115, 120])     # coarse samples, none at s = 6 m
+    rep = certify_path_clearance(s[idx], states[idx], 1 / 12.0, PARAMS, yard)
+    dense = dense_clearance(states, PARAMS, yard)["o0"]
+    assert dense == pytest.approx(0.05, abs=5e-3)
+    assert rep.sampled_min_m > dense + 0.1        # the samples alone would overstate it
+    assert rep.min_m <= dense
+    assert rep.contact is (rep.min_m < 0)
+    assert rep.body == "tractor" and rep.obstacle == "o0"
+
+
+def _clear_box(states, rng, boundary):
+    """A box beside the motion's middle that no body touches (dense clearance 0.1-3 m)."""
+    mid = states[len(states) // 2]
+    ahead = np.array([math.cos(mid[2]), math.sin(mid[2])])
+    left = np.array([-ahead[1], ahead[0]])
+    for _ in range(100):
+        centre = (mid[:2] + rng.uniform(-8, 8) * ahead
+                  + rng.choice([-1, 1]) * rng.uniform(2.5, 6.0) * left)
+        yard = _yard(box_polygon(*centre, rng.uniform(0, 90), 2.0, 1.5), boundary=boundary)
+        if 0.1 < dense_clearance(states, PARAMS, yard)["o0"] < 3.0:
+            return yard
+    raise AssertionError("no clear box found")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_smooth_motions_near_a_box_never_overstate(seed):
+    rng = np.random.default_rng(seed)
+    kmax = 0.12
+    amp, freq, phase = rng.uniform(0.3, 1.0) * kmax, rng.uniform(0.05, 0.3), rng.uniform(0, 6)
+    direction = float(rng.choice([-1.0, 1.0]))
+    s, states = integrate_path((0.0, 0.0, 0.0, rng.uniform(-0.2, 0.2)), 40.0, 401,
+                               lambda v: amp * math.sin(freq * v + phase), PARAMS, direction)
+    yard = _clear_box(states[::2], rng, box_polygon(*states[200, :2], 0.0, 120, 120))
+    coarse = slice(None, None, 10)
+    rep = certify_path_clearance(s[coarse], states[coarse], kmax, PARAMS, yard)
+    dense = dense_clearance(states, PARAMS, yard)
+    assert set(rep.by_obstacle_m) == set(yard.names) == set(dense)
+    for name, value in rep.by_obstacle_m.items():
+        assert value <= dense[name] + 1e-9
+        assert value <= rep.sampled_by_obstacle_m[name]
+    assert rep.min_m == min(rep.by_obstacle_m.values())
+    assert rep.min_m > dense["o0"] - 2.0          # a bound, but not a useless one
+    hitch = certify_hitch(s[coarse], states[coarse], kmax, PARAMS.lengths)
+    assert hitch >= np.max(np.abs(states[:, 2] - states[:, 3])) - 1e-12
+
+
+def test_heading_error_is_paid_for():
+    s, states = integrate_path((0.0, 0.0, 0.0, 0.0), 30.0, 301, lambda v: 0.08, PARAMS)
+    axle = trailer_axle(states[150], PARAMS.lengths)
+    inward = np.array([-math.sin(states[150, 3]), math.cos(states[150, 3])])
+    wedge = box_polygon(*(axle + 2.8 * inward), 0.0, 1.0, 1.0)   # inside the turn, by the trailer
+    yard = _yard(wedge, clearance=0.0)
+    eps = 0.02
+    off = states.copy()
+    off[:, 3] += eps                             # what a sloppy integration might report
+    rep = certify_path_clearance(s[::10], off[::10], 0.08, PARAMS, yard, heading_error_rad=eps)
+    plain = certify_path_clearance(s[::10], off[::10], 0.08, PARAMS, yard)
+    dense = dense_clearance(states, PARAMS, yard)["o0"]
+    assert 0 < rep.min_m <= dense and rep.body == "trailer"
+    assert rep.min_m < plain.min_m - 0.2
+    assert certify_hitch(s[::10], off[::10], 0.08, PARAMS.lengths, heading_error_rad=eps) >= \
+        np.max(np.abs(states[:, 2] - states[:, 3]))
+
+
+def test_leaving_the_boundary_is_contact():
+    s, states = integrate_path((0.0, 0.0, 0.0, 0.0), 30.0, 31, lambda v: 0.0, PARAMS)
+    yard = _yard(boundary=box_polygon(0.0, 0.0, 0.0, 60.0, 10.0))   # front wall at x = 30
+    rep = certify_path_clearance(s, states, 0.0, PARAMS, yard)
+    assert rep.contact and rep.min_m < 0 and rep.sampled_min_m < 0
+    assert rep.by_obstacle_m[BOUNDARY] == pytest.approx(30 - 35.2, abs=1e-9)
+    assert rep.obstacle == BOUNDARY and rep.body == "tractor" and rep.index == 30
+    inside = certify_path_clearance(s[:21], states[:21], 0.0, PARAMS, yard)
+    assert not inside.contact
+    # sampled side gaps 3.75 (tractor) and 3.725 (trailer), front 4.8, less half a step's move
+    tractor, trailer = point_speed_bounds(0.0, PARAMS)
+    assert inside.min_m == pytest.approx(min(3.75 - tractor / 2, 4.8 - tractor / 2,
+                                             3.725 - trailer / 2), abs=1e-9)
+
+
+def test_an_empty_yard_is_infinitely_clear():
+    s, states = integrate_path((0.0, 0.0, 0.0, 0.0), 10.0, 11, lambda v: 0.1, PARAMS)
+    rep = certify_path_clearance(s, states, 0.1, PARAMS, Yard())
+    assert rep.min_m == math.inf and rep.by_obstacle_m == {} and not rep.contact
+    assert rep.index is None and rep.holds(100.0)
+
+
+def test_a_single_sample_is_its_own_certificate():
+    yard = _yard(box_polygon(8.0, 0.0, 0.0, 2.0, 2.0))
+    rep = certify_path_clearance([0.0], STRAIGHT[None], 0.2, PARAMS, yard)
+    assert rep.min_m == pytest.approx(8 - 1 - 5.2) == rep.sampled_min_m
+    assert rep.nearest is not None and rep.nearest[0][0] == pytest.approx(5.2)
+    assert rep.at == 0.0 and rep.body in BODIES
+
+
+def _drive(n, dt, speed, rate, substeps):
+    x = np.array([0.0, 0.0, 0.0, 0.0, 0.0])
+    out = [x]
+    for k in range(n * substeps):
+        u = [speed, rate if (k // (10 * substeps)) % 2 == 0 else -rate]
+        x = rk4_step(x, u, PARAMS.lengths, dt / substeps)
+        x[4] = np.clip(x[4], -PARAMS.max_steer_rad, PARAMS.max_steer_rad)
+        out.append(x)
+    return np.array(out)
+
+
+def test_a_driven_trajectory_is_certified_against_a_finer_run():
+    dt, speed, rate = 0.5, 2.0, PARAMS.max_steer_rate_radps * 0.8
+    fine = _drive(60, dt, speed, rate, 10)
+    states = fine[::10]
+    yard = _clear_box(fine[::5], np.random.default_rng(9),
+                      box_polygon(*fine[300, :2], 0.0, 150, 150))
+    rep = certify_trajectory_clearance(states, np.full(60, speed), dt, PARAMS, yard)
+    dense = dense_clearance(fine, PARAMS, yard)
+    for name, value in rep.by_obstacle_m.items():
+        assert value <= dense[name] + 1e-9
+    assert rep.at == pytest.approx(rep.index * dt)
+    hitch = certify_trajectory_hitch(states, np.full(60, speed), dt, PARAMS)
+    assert hitch >= np.max(np.abs(fine[:, 2] - fine[:, 3]))
+
+
+@pytest.mark.parametrize(("call", "match"), [
+    (lambda: certify_path_clearance([0, 1], np.zeros((3, 5)), 0.1, PARAMS, Yard()), "s must"),
+    (lambda: certify_path_clearance([0, 1], np.zeros((2, 4)), 0.1, PARAMS, Yard()), "states"),
+    (lambda: certify_path_clearance([0, 1], np.zeros((2, 5)), -0.1, PARAMS, Yard()),
+     "kappa_bound"),
+    (lambda: certify_path_clearance([0, 1], np.zeros((2, 5)), 0.1, PARAMS, Yard(),
+                                    heading_error_rad=math.nan), "heading_error_rad"),
+    (lambda: certify_trajectory_clearance(np.zeros((3, 5)), [1.0], 0.1, PARAMS, Yard()),
+     "speeds"),
+    (lambda: certify_trajectory_clearance(np.zeros((3, 5)), [1.0, 1.0], -0.1, PARAMS, Yard()),
+     "dt"),
+])
+def test_bad_arguments_raise(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
