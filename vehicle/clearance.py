@@ -225,7 +225,7 @@ def _distances(states: np.ndarray, moves: np.ndarray, params: VehicleParams,
                yard: Yard) -> np.ndarray:
     # Pruning far samples cannot change any per-obstacle minimum when the kept band is wider
     # than the largest between-sample move (see vehicle.distance).
-    keep = float(moves.max()) + 1.0 if moves.size else 1.0
+    keep = float(moves.max()) + 1e-6 if moves.size else 0.0
     return yard_signed_distances(states, params, yard, keep_within_m=keep)
 
 

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -81,8 +81,15 @@ class Rectangles:
     heading: np.ndarray
     half_length: float
     half_width: float
+    cos: np.ndarray = field(init=False, repr=False)
+    sin: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "cos", np.cos(self.heading))
+        object.__setattr__(self, "sin", np.sin(self.heading))
 
     def subset(self, mask: np.ndarray) -> Rectangles:
+        """The rectangles selected by a boolean mask or index array."""
         return Rectangles(self.cx[mask], self.cy[mask], self.heading[mask], self.half_length,
                           self.half_width)
 
@@ -95,7 +102,7 @@ def _least_overlap(rect: Rectangles, u: np.ndarray, v: np.ndarray,
                        np.minimum(hw - v.min(0), v.max(0) + hw))
     normals = _unit_normals(polygon)
     proj = polygon @ normals.T                      # (m vertices, m normals)
-    c, s = np.cos(rect.heading), np.sin(rect.heading)
+    c, s = rect.cos, rect.sin
     for (nx, ny), lo, hi in zip(normals, proj.min(axis=0), proj.max(axis=0), strict=True):
         centre = rect.cx * nx + rect.cy * ny
         reach = hl * np.abs(c * nx + s * ny) + hw * np.abs(c * ny - s * nx)
@@ -115,7 +122,15 @@ def _gap(rect: Rectangles, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return gap
 
 
-def rectangle_signed_distance(rect: Rectangles, polygon: Any) -> np.ndarray:
+def _local(rect: Rectangles, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Polygon vertices (m, N) in each rectangle's frame."""
+    c, s = rect.cos, rect.sin
+    dx, dy = poly[:, :1] - rect.cx, poly[:, 1:] - rect.cy
+    return c * dx + s * dy, c * dy - s * dx
+
+
+def rectangle_signed_distance(rect: Rectangles, polygon: Any,
+                              keep_within_m: float = math.inf) -> np.ndarray:
     """Signed distance of each rectangle to one convex polygon.
 
     Parameters
@@ -124,6 +139,9 @@ def rectangle_signed_distance(rect: Rectangles, polygon: Any) -> np.ndarray:
         N rectangles.
     polygon
         (m, 2) counter-clockwise convex polygon.
+    keep_within_m
+        Exact only where a cheap lower bound is within this of the least value (module
+        docstring); elsewhere that lower bound. ``inf``: exact everywhere.
 
     Returns
     -------
@@ -131,12 +149,16 @@ def rectangle_signed_distance(rect: Rectangles, polygon: Any) -> np.ndarray:
         (N,): the gap where disjoint, minus the penetration depth where they overlap.
     """
     poly = np.asarray(polygon, dtype=float)
-    c, s = np.cos(rect.heading), np.sin(rect.heading)
-    dx, dy = poly[:, :1] - rect.cx, poly[:, 1:] - rect.cy
-    u, v = c * dx + s * dy, c * dy - s * dx          # (m, N): vertices in each rectangle's frame
+    u, v = _local(rect, poly)
     overlap = _least_overlap(rect, u, v, poly)
-    out = -overlap
+    out = -overlap                                   # exact inside; the axis gap outside
     apart = overlap < 0.0
+    if math.isfinite(keep_within_m) and np.any(apart):
+        # the axis gap is a lower bound on the true gap; refine only near the least value
+        first = int(np.argmin(out))
+        least = out[first] if not apart[first] else float(
+            _gap(rect.subset(np.array([first])), u[:, [first]], v[:, [first]])[0])
+        apart &= out <= least + keep_within_m
     if np.any(apart):
         out[apart] = _gap(rect.subset(apart), u[:, apart], v[:, apart])
     return out
@@ -212,12 +234,15 @@ def _pruned(rect: Rectangles, polygon: np.ndarray, keep_within_m: float) -> np.n
         return rectangle_signed_distance(rect, polygon)
     centre = polygon.mean(axis=0)
     radius = float(np.max(np.hypot(*(polygon - centre).T)))
-    between = np.hypot(rect.cx - centre[0], rect.cy - centre[1])
-    lower = between - math.hypot(rect.half_length, rect.half_width) - radius
-    near = lower <= float(np.min(between)) + keep_within_m
+    # the polygon's bounding circle against each rectangle: a cheap lower bound
+    u, v = _local(rect, centre[None, :])
+    lower = np.hypot(np.maximum(np.abs(u[0]) - rect.half_length, 0.0),
+                     np.maximum(np.abs(v[0]) - rect.half_width, 0.0)) - radius
+    first = int(np.argmin(lower))
+    least = float(rectangle_signed_distance(rect.subset(np.array([first])), polygon)[0])
+    near = lower <= least + keep_within_m
     out = lower
-    if np.any(near):
-        out[near] = rectangle_signed_distance(rect.subset(near), polygon)
+    out[near] = rectangle_signed_distance(rect.subset(near), polygon, keep_within_m)
     return out
 
 
