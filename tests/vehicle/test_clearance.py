@@ -104,7 +104,7 @@ def test_pruning_keeps_every_minimum_and_stays_a_lower_bound():
     pruned = yard_signed_distances(states, PARAMS, yard, keep_within_m=3.0)
     assert np.all(pruned <= exact + 1e-12)
     assert np.array_equal(pruned.min(axis=(0, 2)), exact.min(axis=(0, 2)))
-    assert np.any(pruned < exact - 1.0)
+    assert np.mean(pruned < exact - 1e-6) > 0.1          # it did prune
 
 
 def test_rectangle_signed_distance_is_symmetric_in_the_polygon_start_vertex():
