@@ -49,9 +49,14 @@ def _dump(scenario: Scenario) -> str:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
+    from scenarios.yard_build import build_yard, describe_yard
+
     scenario = load(args.scenario, args.overrides)
     print(f"# {args.scenario}: valid")
     print(_dump(scenario), end="")
+    yard = build_yard(scenario)
+    if yard is not None:  # as comments, so the output stays a loadable scenario
+        print("# resolved " + "\n# ".join(describe_yard(scenario, yard)))
     return 0
 
 
@@ -70,7 +75,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from scenarios.convert import plan_settings, plan_task
 
     scenario = load(args.scenario, args.overrides)
-    return plan_cmd.run(args, plan_task(scenario), plan_settings(scenario))
+    return plan_cmd.run(args, plan_task(scenario), plan_settings(scenario), scenario)
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
@@ -98,6 +103,12 @@ def _print_track(outcome: CaseOutcome) -> None:
     print(f"reverse  trailer lateral {m.final_lateral_error_m:.3f} m, heading "
           f"{m.final_heading_error_deg:.2f}°, stop {m.final_stop_error_m:.3f} m; max |hitch| "
           f"{m.max_hitch_deg:.1f}°, wall clearance {m.min_wall_clearance_m:.2f} m")
+    if tr.clearance is not None:
+        c = tr.clearance
+        worst = min(c.by_obstacle_m, key=c.by_obstacle_m.__getitem__, default="-")
+        print(f"yard     driven clearance {c.min_m:.3f} m (certified; least to {worst}), "
+              f"contact {'yes' if c.contact else 'no'}; straighten room "
+              f"{tr.straighten_room_m:.2f} m")
     print(f"nmpc     {len(tr.inputs)} steps, median {m.step_time_median_ms:.1f} ms, p99 "
           f"{m.step_time_p99_ms:.1f} ms, fallbacks {m.fallbacks}; {outcome.track_time_s:.1f} s")
     print(f"status   {tr.status}: {tr.reason}")

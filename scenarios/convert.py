@@ -2,26 +2,34 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
 from planner.settings import PlanSettings, PlanTask
 from scenarios.schema import Scenario
+from scenarios.yard_build import build_yard, yard_slot
 from tracker.settings import TrackerSettings
 from vehicle.simulate import Mismatch, Noise, Plant
 
 
 def plan_task(scenario: Scenario) -> PlanTask:
-    """The forward leg: start pose → goal pose, start curvature from the steering angle."""
+    """The manoeuvre: start pose → goal pose (start curvature from the steering angle), then
+    straighten and reverse into the slot, in the scenario's yard (if any)."""
     s, g = scenario.start, scenario.goal
     params = scenario.vehicle_params()
-    return PlanTask.from_degrees(
+    task = PlanTask.from_degrees(
         (s.x_m, s.y_m), s.heading_deg, (g.x_m, g.y_m), g.heading_deg,
         heading_tolerance_deg=g.heading_tolerance_deg,
         start_curvature=math.tan(math.radians(s.steer_deg)) / params.tractor_wheelbase_m,
         min_radius_m=scenario.planner.min_radius_m,
     )
+    tracker = scenario.tracker
+    return dataclasses.replace(
+        task, vehicle=params, start_hitch_rad=math.radians(s.hitch_deg),
+        yard=build_yard(scenario), slot=yard_slot(scenario),
+        stop_margin_m=tracker.stop_margin_m, straighten_hitch_deg=tracker.straighten_hitch_deg)
 
 
 def plan_settings(scenario: Scenario) -> PlanSettings:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import typing
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
@@ -85,17 +86,38 @@ def _parse_yaml(label: str, text: str) -> dict[str, Any]:
     return data
 
 
+def _section_type(annotation: Any) -> type[BaseModel] | None:
+    """The model inside ``Model``, ``Model | None`` or ``list[Model]`` (None: not a section)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _section_type(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _is_list(annotation: Any) -> bool:
+    return typing.get_origin(annotation) is list or any(
+        _is_list(arg) for arg in typing.get_args(annotation))
+
+
 def _model_at(path: Sequence[str]) -> type[BaseModel] | None:
-    """The schema section at a dotted path (None where the path leaves the schema)."""
+    """The schema section at a dotted path (None where the path leaves the schema); an index
+    after a list of sections (``yard.obstacles.1.box``) stays on the list's item model."""
     model: type[BaseModel] = Scenario
+    in_list = False
     for part in path:
+        if in_list and part.isdigit():
+            in_list = False
+            continue
         field = model.model_fields.get(part)
         if field is None:
             return None
-        sub = field.annotation
-        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+        sub = _section_type(field.annotation)
+        if sub is None:
             return None
-        model = sub
+        model, in_list = sub, _is_list(field.annotation)
     return model
 
 
@@ -107,15 +129,24 @@ def _allowed_keys(path: Sequence[str]) -> list[str]:
 def _unknown_key_message(path: Sequence[str]) -> str:
     allowed = _allowed_keys(path[:-1])
     close = difflib.get_close_matches(str(path[-1]), allowed, n=1, cutoff=0.5)
-    hint = f" (did you mean {'.'.join([*path[:-1], close[0]])!r}?)" if close else ""
+    hint = f" (did you mean {_dotted([*path[:-1], close[0]])!r}?)" if close else ""
     return f"unknown key{hint}; allowed here: {', '.join(allowed)}"
+
+
+def _dotted(loc: Sequence[Any]) -> str:
+    """('yard', 'obstacles', 1, 'polygon') → 'yard.obstacles[1].polygon'."""
+    text = ""
+    for part in loc:
+        index = isinstance(part, int) or (isinstance(part, str) and part.isdigit())
+        text += f"[{part}]" if index else (f".{part}" if text else str(part))
+    return text
 
 
 def _format_validation(label: str, error: ValidationError) -> str:
     lines = []
     for item in error.errors():
         path = [str(p) for p in item["loc"]]
-        key = ".".join(path) or "(top level)"
+        key = _dotted(item["loc"]) or "(top level)"
         kind = item["type"]
         if kind == "extra_forbidden":
             text = _unknown_key_message(path)
@@ -151,8 +182,17 @@ def _apply_override(label: str, data: dict[str, Any], assignment: str) -> None:
     except yaml.YAMLError:
         raise InputError(f"--set {assignment!r}: the value is not valid YAML") from None
     path = key.split(".")
-    node: dict[str, Any] = data
+    node: Any = data
     for depth, part in enumerate(path):
+        if isinstance(node, list):  # an item of a list section, e.g. yard.obstacles.0.name
+            if not part.isdigit() or int(part) >= len(node):
+                raise InputError(f"{label}: --set {key}: {'.'.join(path[:depth])} has "
+                                 f"{len(node)} item(s); allowed indices: 0..{len(node) - 1}")
+            if depth == len(path) - 1:
+                node[int(part)] = value
+            else:
+                node = node[int(part)]
+            continue
         model = _model_at(path[:depth])
         free_form = model is None  # inside a free dict such as solver_options
         if not free_form and part not in _allowed_keys(path[:depth]):
@@ -161,7 +201,7 @@ def _apply_override(label: str, data: dict[str, Any], assignment: str) -> None:
             node[part] = value
         else:
             child = node.setdefault(part, {})
-            if not isinstance(child, dict):
+            if not isinstance(child, dict | list):
                 raise InputError(f"{label}: --set {key}: {'.'.join(path[:depth + 1])} is not a "
                                  f"section, it holds {child!r}")
             node = child
@@ -201,4 +241,15 @@ def load(name_or_path: str | Path = DEFAULT_SCENARIO, overrides: Sequence[str] =
         scenario.vehicle_params()
     except ValueError as exc:  # VehicleParams' own checks, in case the schema misses one
         raise InputError(f"{label}: vehicle: {exc}") from None
+    _check_yard(label, scenario)
     return scenario
+
+
+def _check_yard(label: str, scenario: Scenario) -> None:
+    """Build the yard once, so every geometric problem is reported before any solve."""
+    from scenarios.yard_build import YardInputError, build_yard
+
+    try:
+        build_yard(scenario)
+    except YardInputError as exc:
+        raise InputError(f"{label}: {exc.key}: {exc}") from None

@@ -22,6 +22,7 @@ from scenarios.convert import (
 )
 from scenarios.loader import load
 from scenarios.schema import Scenario
+from scenarios.yard_build import build_yard
 from tracker.closed_loop import TrackResult, run
 from tracker.nmpc import NmpcTracker
 from tracker.reference import Reference, SampledPath, Slot
@@ -63,11 +64,24 @@ def tracker_for(params: VehicleParams, settings: TrackerSettings) -> NmpcTracker
     return _TRACKERS[key]
 
 
-def track(scenario: Scenario, path: SampledPath) -> TrackResult:
-    """Drive ``path``, straighten and reverse into the slot, in closed loop on the plant."""
+def straighten_extension(result: PlanResult) -> float | None:
+    """The plan's straighten extension beyond the curve's end [m] (None: no legs planned)."""
+    if not result.legs or result.legs[0].direction != "forward":
+        return None
+    return max(0.0, float(result.legs[0].length_m) - float(result.length_m))
+
+
+def track(scenario: Scenario, path: SampledPath,
+          straighten_m: float | None = None) -> TrackResult:
+    """Drive ``path``, straighten and reverse into the slot, in closed loop on the plant.
+
+    ``straighten_m`` is the plan's straighten extension (:func:`straighten_extension`); the
+    yard, if the scenario has one, bounds the straighten phase and is measured against.
+    """
     params = scenario.vehicle_params()
     settings = tracker_settings(scenario)
-    reference = Reference(path, slot_of(scenario), params, settings)
+    reference = Reference(path, slot_of(scenario), params, settings, yard=build_yard(scenario),
+                          straighten_m=straighten_m)
     return run(reference, tracker_for(params, settings), plant(scenario))
 
 
@@ -109,7 +123,7 @@ def run_scenario(scenario: Scenario) -> CaseOutcome:
     if not result.success:
         return CaseOutcome(scenario, result, None, None, t1 - t0, 0.0)
     path = sampled_path(result)
-    tracking = track(scenario, path)
+    tracking = track(scenario, path, straighten_extension(result))
     return CaseOutcome(scenario, result, path, tracking, t1 - t0, time.perf_counter() - t1)
 
 

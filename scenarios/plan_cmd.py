@@ -9,6 +9,7 @@ from pathlib import Path
 from planner.plan import PlanResult, plan
 from planner.settings import PlanSettings, PlanTask
 from scenarios.outputs import check_writable_file, prepare_out_dir, write_json
+from scenarios.schema import Scenario
 
 __all__ = ["add_arguments", "format_table", "run"]
 
@@ -42,8 +43,12 @@ def format_table(result: PlanResult) -> str:
     return f"{head}\n{row}"
 
 
-def run(args: argparse.Namespace, task: PlanTask, settings: PlanSettings) -> int:
-    """Plan ``task`` with ``settings``; exit code 0 on a verified plan, 1 otherwise."""
+def run(args: argparse.Namespace, task: PlanTask, settings: PlanSettings,
+        scenario: Scenario | None = None) -> int:
+    """Plan ``task`` with ``settings``; exit code 0 on a verified plan, 1 otherwise.
+
+    ``scenario`` (optional) lets the figures draw the yard's stalls by kind.
+    """
     from scenarios.report_plan import write_plan_figures
 
     out = prepare_out_dir(args.out)
@@ -51,11 +56,15 @@ def run(args: argparse.Namespace, task: PlanTask, settings: PlanSettings) -> int
     result = plan(task, settings)
     print(format_table(result))
     print(f"{result.status}: {result.reason}")
+    if result.legs:
+        print(f"legs: {', '.join(f'{g.direction} {g.length_m:.2f} m' for g in result.legs)}; "
+              f"certified clearance {result.clearance_m:.3f} m, max |hitch| "
+              f"{result.max_hitch_deg:.2f}°")
     if not result.success and result.violations:
         worst = ", ".join(f"{k}={v:.3g}" for k, v in result.violations.items() if v > 0)
         if worst:
             print(f"violations: {worst}")
-    written = write_plan_figures(out, result, task, settings)
+    written = write_plan_figures(out, result, task, settings, scenario)
     if json_path is not None:
         write_json(json_path, result.to_json_dict())
         written.append(json_path)

@@ -24,6 +24,8 @@ from scenarios.figures import (
 )
 from scenarios.outputs import write_json
 from scenarios.schema import Scenario
+from scenarios.yard_build import build_yard
+from scenarios.yard_figures import draw_least_clearance, draw_yard, least_clearance
 from tracker.closed_loop import TrackResult
 from tracker.metrics import point_to_polyline_distance
 from tracker.reference import SampledPath
@@ -45,9 +47,18 @@ def tracking_summary(result: TrackResult) -> dict[str, Any]:
     metrics = {k: _finite_or_none(float(v) if isinstance(v, (int, float, np.floating)) else v)
                for k, v in asdict(result.metrics).items()}
     metrics["fallbacks"] = int(result.metrics.fallbacks)
+    report = result.clearance
+    clearance = {
+        "min_clearance_m": None if report is None else _finite_or_none(float(report.min_m)),
+        "clearance_by_obstacle_m": ({} if report is None else
+                                    {k: _finite_or_none(float(v))
+                                     for k, v in report.by_obstacle_m.items()}),
+        "straighten_room_m": _finite_or_none(float(result.straighten_room_m)),
+    }
     return {"status": result.status, "reason": result.reason, "parked": bool(result.parked),
             "checks": {k: bool(v) for k, v in result.checks.items()},
-            "duration_s": float(result.t[-1]), "steps": len(result.inputs), **metrics}
+            "duration_s": float(result.t[-1]), "steps": len(result.inputs), **metrics,
+            **clearance}
 
 
 def write_summary(path: Path, scenario: Scenario, plan: dict[str, Any],
@@ -90,6 +101,8 @@ def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,
             xs, ys = g.exterior.xy
             ax.fill(xs, ys, color="0.85", zorder=0, label="swept envelope" if i == 0 else None)
     sl = scenario.slot
+    yard = build_yard(scenario)
+    draw_yard(ax, scenario, yard)
     draw_slot(ax, sl.x_m, sl.y_m, sl.heading_deg, sl.width_m, sl.depth_m)
     ax.plot(path.x, path.y, color="k", linestyle="--", linewidth=1.2, label="planned path")
     ax.plot(result.state[:, 0], result.state[:, 1], color=TRACTOR_COLOUR, linewidth=1.5,
@@ -102,8 +115,15 @@ def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,
     picks = np.searchsorted(travelled, np.arange(0.0, travelled[-1] + 1e-9, 12.0))
     draw_bodies(ax, result.state[np.unique(np.minimum(picks, len(travelled) - 1))], params,
                 alpha=0.25)
+    _mark_least(ax, result, params, yard)
     ax.legend(loc="upper left", fontsize=7)
     return fig
+
+
+def _mark_least(ax: Any, result: TrackResult, params: VehicleParams, yard: Any) -> None:
+    least = least_clearance(result.state, params, yard)
+    certified = None if result.clearance is None else float(result.clearance.min_m)
+    draw_least_clearance(ax, least, certified)
 
 
 def figure_path_profiles(path: SampledPath, min_radius_m: float) -> Figure:
@@ -211,7 +231,10 @@ def write_gif(out: Path, scenario: Scenario, params: VehicleParams, path: Sample
 
     fig, ax = plane_axes(f"{scenario.name}", figsize=(5.5, 6.5))
     sl = scenario.slot
+    yard = build_yard(scenario)
+    draw_yard(ax, scenario, yard)
     draw_slot(ax, sl.x_m, sl.y_m, sl.heading_deg, sl.width_m, sl.depth_m)
+    _mark_least(ax, result, params, yard)
     ax.plot(path.x, path.y, color="k", linestyle="--", linewidth=1.0)
     xs = np.concatenate([result.state[:, 0], path.x])
     ys = np.concatenate([result.state[:, 1], path.y, [sl.y_m - sl.depth_m]])

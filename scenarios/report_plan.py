@@ -5,12 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 
 from planner.curves import BSpline
 from planner.dubins import dubins_lower_bound
 from planner.plan import PlanResult
 from planner.settings import PlanSettings, PlanTask
 from scenarios.figures import LIMIT_STYLE, new_figure, plane_axes, save
+from scenarios.schema import Scenario
+from scenarios.yard_figures import draw_least_clearance, draw_yard, least_clearance
 
 __all__ = ["write_plan_figures"]
 
@@ -24,9 +27,38 @@ def _control_polygons(result: PlanResult) -> list[np.ndarray]:
     return [np.asarray(s.control_points) for s in curve.segments]
 
 
+def leg_states(result: PlanResult, wheelbase_m: float) -> np.ndarray:
+    """The planned motion as vehicle states (N, 5) from every leg's samples (empty without);
+    the steering angle from the samples' steering curvature and the tractor wheelbase."""
+    rows = []
+    for leg in result.legs:
+        smp = leg.samples.as_dict()
+        delta = np.arctan(wheelbase_m * np.asarray(smp["curvature_per_m"]))
+        rows.append(np.column_stack([smp["x_m"], smp["y_m"], smp["tractor_heading_rad"],
+                                     smp["trailer_heading_rad"], delta]))
+    return np.vstack(rows) if rows else np.zeros((0, 5))
+
+
+def _draw_yard_and_legs(ax: Axes, result: PlanResult, task: PlanTask,
+                        scenario: Scenario | None) -> None:
+    if scenario is not None:
+        draw_yard(ax, scenario, task.yard)
+    for leg in result.legs[1:] if result.legs else ():
+        smp = leg.samples.as_dict()
+        ax.plot(smp["x_m"], smp["y_m"], color="C2", lw=1.4, ls="-.",
+                label=f"{leg.direction} leg ({leg.length_m:.1f} m)")
+    if task.vehicle is not None and result.legs:
+        least = least_clearance(leg_states(result, task.vehicle.tractor_wheelbase_m), task.vehicle,
+                                task.yard)
+        draw_least_clearance(ax, least, float(result.clearance_m))
+
+
 def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
-                       settings: PlanSettings) -> list[Path]:
-    """Write ``plan_path.png`` and ``plan_profiles.png`` into ``out``; return their paths."""
+                       settings: PlanSettings, scenario: Scenario | None = None) -> list[Path]:
+    """Write ``plan_path.png`` and ``plan_profiles.png`` into ``out``; return their paths.
+
+    With a yard the path figure also shows the boundary, stalls, parked trailers and
+    obstacles, the legs after the curve, and the point of least clearance."""
     written: list[Path] = []
     r_min = task.min_radius_m
     dubins = dubins_lower_bound(task.start_xy, task.start_heading_rad, task.goal_xy,
@@ -52,6 +84,7 @@ def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
                     arrowprops={"arrowstyle": "->", "color": "k"})
         ax.plot([x], [y], "ks", ms=5)
         ax.text(x + 0.5, y - 1.5, name)
+    _draw_yard_and_legs(ax, result, task, scenario)
     ax.legend(loc="best", fontsize=8)
     written.append(save(fig, out / "plan_path.png"))
 

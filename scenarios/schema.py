@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from planner.settings import PlanSettings
 from scenarios.sections import section_model
+from scenarios.yard_spec import YardSpec
 from tracker.settings import TrackerSettings
 from vehicle.params import BodyOutline, VehicleParams
 
@@ -164,6 +165,8 @@ class Scenario(_Section):
     """NMPC tracker settings."""
     plant: PlantSpec = PlantSpec()
     """Simulated truck: mismatch and noise."""
+    yard: YardSpec | None = None
+    """Obstacles, the apron or boundary, stalls; none: the open plane."""
 
     def vehicle_params(self) -> VehicleParams:
         return self.vehicle.to_params()

@@ -20,10 +20,11 @@ from tracker.metrics import TrackMetrics, compute_metrics, thin_by_distance
 from tracker.nmpc import StepResult
 from tracker.reference import PhaseReference, Reference, RefWindow
 from tracker.settings import PHASES, TrackerSettings
+from vehicle.clearance import ClearanceReport, certify_trajectory_clearance
 from vehicle.geometry import swept_envelope
 from vehicle.kinematics import hitch_angle, trailer_axle
 
-STATUSES = ("parked", "not_parked", "stopped_after_failures", "timeout")
+STATUSES = ("parked", "not_parked", "not_straightened", "stopped_after_failures", "timeout")
 """Possible :attr:`TrackResult.status` values."""
 
 
@@ -96,6 +97,10 @@ class TrackResult:
     """Each parked check by name."""
     envelope: BaseGeometry | None = field(default=None, repr=False)
     """Swept envelope of both bodies over the run."""
+    clearance: ClearanceReport | None = field(default=None, repr=False)
+    """Certified clearance of the driven motion to the yard (None: no yard)."""
+    straighten_room_m: float = math.nan
+    """Room the yard left for straightening along the slot line [m] (NaN: not driven)."""
 
     @property
     def success(self) -> bool:
@@ -110,20 +115,28 @@ class TrackResult:
 
 
 def parked_checks(final_state: np.ndarray, reference: Reference, clearance: float,
-                  settings: TrackerSettings) -> dict[str, bool]:
-    """The independent "parked" checks of the final true state against the tolerances."""
+                  settings: TrackerSettings,
+                  yard_clearance: ClearanceReport | None = None) -> dict[str, bool]:
+    """The independent "parked" checks of the final true state against the tolerances.
+
+    With a yard, ``no_contact`` also requires that the driven motion never touched an
+    obstacle or left the boundary (certified between samples, not only at them).
+    """
     tol = settings.tolerances
     slot = reference.slot
     axle = trailer_axle(final_state, reference.lengths)
     heading_err = (final_state[3] - slot.heading_rad + math.pi) % (2 * math.pi) - math.pi
     stop_err = float(slot.station(axle)) - reference.stop_station
-    return {
+    checks = {
         "lateral": abs(float(slot.lateral(axle))) <= tol.lateral_m,
         "heading": abs(math.degrees(heading_err)) <= tol.heading_deg,
         "stop": abs(stop_err) <= tol.stop_m,
         "hitch": abs(math.degrees(float(hitch_angle(final_state)))) <= tol.hitch_deg,
         "clearance": math.isnan(clearance) or clearance > tol.clearance_m,
     }
+    if yard_clearance is not None:
+        checks["no_contact"] = not yard_clearance.contact
+    return checks
 
 
 class _Recorder:
@@ -227,6 +240,15 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
             tau += dt
             if name == "straighten" and not braked and _lined_up(x_meas, reference, s):
                 ref, braked = ref.braked_at(tau, reference.accel), True
+            if name == "straighten" and _at_room_end(x_meas, v_prev, reference, dt):
+                brake()  # the controller may run ahead of its reference: never past the room
+                braked = braked or _lined_up(x_meas, reference, s)
+                phase_end[name] = len(rec.t) - 1
+                break
+            more = (reference.straighten_more(ref) if name == "straighten" and not braked
+                    and tau >= ref.duration - 1e-9 else None)
+            if more is not None:  # not yet lined up at the plan's cusp: use the allowance
+                ref = more
             if tau >= ref.duration - 1e-9:
                 at_rest = abs(v_prev) <= s.standstill_mps
                 if at_rest or tau >= ref.duration + s.phase_timeout_s:
@@ -234,6 +256,8 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                         brake()
                     phase_end[name] = len(rec.t) - 1
                     break
+        if not status and name == "straighten" and not braked and reference.yard is not None:
+            status, reason = "not_straightened", _straighten_shortfall(x_meas, reference, ref)
         if status:
             break
     states = np.array(rec.state)
@@ -246,7 +270,9 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
     metrics = compute_metrics(np.array(rec.t), states, inputs, phase_arr,
                               np.array(rec.solve_time), np.array(rec.fallback, dtype=bool),
                               reference, phase_end, env)
-    checks = parked_checks(states[-1], reference, metrics.min_wall_clearance_m, s)
+    yard_clearance = _driven_clearance(states, inputs, dt, reference, plant)
+    checks = parked_checks(states[-1], reference, metrics.min_wall_clearance_m, s,
+                           yard_clearance)
     parked = all(checks.values()) and "reverse" in phase_end
     if not status:
         if "reverse" not in phases:
@@ -257,6 +283,8 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         else:
             failed = [k for k, ok in checks.items() if not ok]
             status, reason = "not_parked", f"failed checks: {', '.join(failed)}"
+            if yard_clearance is not None and yard_clearance.contact:
+                reason += f" ({_contact_text(yard_clearance)})"
     return TrackResult(t=np.array(rec.t), state=states, measured=np.array(rec.measured),
                        inputs=inputs, phase=phase_arr,
                        step_status=np.array(rec.status, dtype=object).astype(str),
@@ -264,7 +292,49 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                        solve_time_s=np.array(rec.solve_time),
                        fallback=np.array(rec.fallback, dtype=bool), phase_end=phase_end,
                        metrics=metrics, status=status, reason=reason, parked=parked,
-                       checks=checks, envelope=env)
+                       checks=checks, envelope=env, clearance=yard_clearance,
+                       straighten_room_m=reference.straighten_room_m)
+
+
+def _driven_clearance(states: np.ndarray, inputs: np.ndarray, dt: float, reference: Reference,
+                      plant: PlantLike) -> ClearanceReport | None:
+    """Certified clearance of the true motion to the yard, with the true vehicle's bodies."""
+    if reference.yard is None:
+        return None
+    params = getattr(plant, "true_params", reference.params)
+    speeds = inputs[:, 0] if inputs.size else np.zeros(0)
+    return certify_trajectory_clearance(states, speeds, dt, params, reference.yard)
+
+
+def _at_room_end(x_meas: np.ndarray, v: float, reference: Reference, dt: float) -> bool:
+    """Braking at the limit from now on would end at (or past) the end of the yard's room."""
+    if reference.yard is None or not math.isfinite(reference.straighten_limit_station):
+        return False
+    reach = abs(v) * dt + v * v / (2.0 * reference.accel_limit)
+    station = float(reference.slot.station(x_meas[:2]))
+    return v > 0.0 and station + reach >= reference.straighten_limit_station
+
+
+def _contact_text(report: ClearanceReport) -> str:
+    where = "" if report.at is None else f" at t = {report.at:.1f} s"
+    return (f"the driven {report.body or 'body'} came within {report.min_m:.3f} m (certified) "
+            f"of {report.obstacle!r}{where}: contact cannot be ruled out")
+
+
+def _straighten_shortfall(x_meas: np.ndarray, reference: Reference, ref: PhaseReference) -> str:
+    limit = reference.settings.straighten_hitch_deg
+    hitch = math.degrees(float(hitch_angle(x_meas)))
+    err = math.degrees((x_meas[3] - reference.slot.heading_rad + math.pi) % (2 * math.pi)
+                       - math.pi)
+    planned = ("" if reference.straighten_m is None
+               else f"plan {reference.straighten_m:.1f} m + allowance "
+                    f"{reference.settings.straighten_allowance_m:g} m, ")
+    driven = float(reference.slot.station(x_meas[:2])) - ref.station0
+    return (f"the trailer did not line up inside the yard: after {driven:.2f} m "
+            f"of straightening ({planned}room {reference.straighten_room_m:.2f} m before an "
+            f"obstacle or the boundary) |hitch| is {abs(hitch):.2f}° and the trailer heading "
+            f"error {abs(err):.2f}°, allowed < straighten_hitch_deg = {limit:g}°; truck "
+            f"stopped before reversing")
 
 
 def _lined_up(x_meas: np.ndarray, reference: Reference, settings: TrackerSettings) -> bool:

@@ -20,10 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from tracker.room import straighten_room
 from tracker.settings import PHASES, TrackerSettings
 from vehicle.geometry import slot_walls
 from vehicle.kinematics import trailer_axle
 from vehicle.params import VehicleParams
+from vehicle.yard import Slot as YardSlot
+from vehicle.yard import Yard
 
 _FINE_DS_M = 0.05
 
@@ -233,6 +236,14 @@ class SpeedProfile:
         a = self.accel[i]
         return self.s[i] + self.v[i] * dt + 0.5 * a * dt**2, np.maximum(0.0, self.v[i] + a * dt)
 
+    def then(self, other: SpeedProfile) -> SpeedProfile:
+        """This profile (ending at rest), followed by ``other`` from where it ends."""
+        t0, s0 = self.duration, self.distance
+        return SpeedProfile(np.concatenate([self.t, t0 + other.t[1:]]),
+                            np.concatenate([self.s, s0 + other.s[1:]]),
+                            np.concatenate([self.v, other.v[1:]]),
+                            np.concatenate([self.accel, other.accel]))
+
     def braked_at(self, t: float, accel: float) -> SpeedProfile:
         """The same profile up to ``t``, then braking at ``accel`` to rest."""
         s_t, v_t = (float(q) for q in self.at(t))
@@ -304,6 +315,16 @@ class PhaseReference:
         """Phase time at which the reference comes to rest [s]."""
         return self.profile.duration
 
+    def extended(self, distance: float, speed: float, accel: float) -> PhaseReference:
+        """The same phase driving on ``distance`` metres more after it has come to rest."""
+        profile = self.profile.then(SpeedProfile.trapezoid(distance, speed, accel))
+        end = dict(self.end)
+        if self.kind == "line" and self.slot is not None:
+            end["station"] = self.station0 + self.direction * profile.distance
+            end["x"], end["y"] = (float(c) for c in self.slot.point(end["station"]))
+        return PhaseReference(self.phase, profile, self.direction, self.kind, self.lengths,
+                              self.path, self.slot, self.station0, end)
+
     def braked_at(self, tau: float, accel: float) -> PhaseReference:
         """The phase ending early: brake to rest from phase time ``tau``."""
         profile = self.profile.braked_at(tau, accel)
@@ -358,13 +379,28 @@ class Reference:
         The controller's (nominal) vehicle.
     settings
         Speeds, acceleration, straightening and stop settings.
+    yard
+        Obstacles and boundary (data only): the straighten phase stays inside it, and the
+        driven clearance is measured against it. ``None``: the open plane.
+    straighten_m
+        The plan's straighten extension beyond the path's end (what the trailer needs, from
+        the hitch ODE). Straightening then ends at most ``straighten_allowance_m`` beyond it;
+        ``None``: at most ``straighten_max_distance_m`` (the cap in any case).
     """
 
     def __init__(self, path: SampledPath, slot: Slot, params: VehicleParams,
-                 settings: TrackerSettings | None = None) -> None:
+                 settings: TrackerSettings | None = None, yard: Yard | None = None,
+                 straighten_m: float | None = None) -> None:
         self.settings = settings or TrackerSettings()
         self.params = params
         self.slot = slot
+        self.yard = yard
+        self.straighten_m = straighten_m
+        self.straighten_room_m = math.nan
+        """Room left for straightening when the phase was built [m] (NaN before)."""
+        self.straighten_limit_station = math.inf
+        """Station the tractor rear axle must not pass while straightening [m]."""
+        self._straighten_final = math.inf
         self.path = path.densified()
         s = self.settings
         self.forward_speed = (params.forward_speed_mps if s.forward_speed_kmh is None
@@ -380,6 +416,35 @@ class Reference:
         rear = params.trailer.rear_overhang_m
         self.stop_station = -(slot.depth_m - s.stop_margin_m) + rear
         """Station of the trailer axle at the stop position [m]."""
+
+    def _straighten_distance(self, start: float) -> float:
+        """As far as the plan says the trailer needs (to its cusp), within the cap and the
+        room the yard leaves along the slot line; :meth:`straighten_more` may add the
+        allowance beyond the cusp."""
+        s = self.settings
+        sl = self.slot
+        line = YardSlot(sl.x_m, sl.y_m, sl.heading_deg, sl.width_m, sl.depth_m)
+        room = straighten_room(line, self.yard, self.params, start, s.straighten_max_distance_m)
+        self.straighten_room_m = room
+        if self.yard is not None and not self.yard.is_empty:
+            self.straighten_limit_station = start + room
+        if self.straighten_m is None:
+            self._straighten_final = start + room
+            return room
+        goal_station = float(self.slot.station(np.array([self.goal["x"], self.goal["y"]])))
+        cusp = goal_station + self.straighten_m
+        self._straighten_final = start + min(room, max(0.0, cusp + s.straighten_allowance_m
+                                                       - start))
+        return min(room, max(0.0, cusp - start))
+
+    def straighten_more(self, ref: PhaseReference) -> PhaseReference | None:
+        """The straighten phase ``ref`` driving on into the allowance beyond the plan's cusp
+        (within the room), or None when there is no more (or less than a few centimetres)."""
+        reached = ref.station0 + ref.profile.distance
+        more = self._straighten_final - reached
+        if ref.phase != "straighten" or more < 0.05:
+            return None
+        return ref.extended(more, self.forward_speed, self.accel)
 
     @property
     def goal(self) -> dict[str, float]:
@@ -404,7 +469,7 @@ class Reference:
         dwell = abs(st[4]) / (0.5 * rate)  # straighten the wheels at rest first
         if name == "straighten":
             start = float(self.slot.station(st[:2]))
-            dist = self.settings.straighten_max_distance_m
+            dist = self._straighten_distance(start)
             profile = SpeedProfile.trapezoid(dist, self.forward_speed, self.accel, dwell)
             end_st = start + dist
             ex, ey = (float(c) for c in self.slot.point(end_st))

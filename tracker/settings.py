@@ -217,6 +217,9 @@ class TrackerSettings:
     heading error to the slot line are both below this."""
     straighten_max_distance_m: float = 30.0
     """Straightening ends after at most this distance along the slot line (0: no straighten)."""
+    straighten_allowance_m: float = 3.0
+    """With a planned straighten extension: straightening ends at most this far beyond the
+    plan's cusp (and never closer to the yard's obstacles or boundary than its clearance)."""
     stop_margin_m: float = 0.5
     """The trailer's rear edge stops this far before the slot's back wall (depth − margin)."""
     phase_timeout_s: float = 15.0
@@ -258,7 +261,8 @@ class TrackerSettings:
         if self.reference_accel_fraction > 1.0:
             raise ValueError(f"{owner}.reference_accel_fraction must be in (0, 1], "
                              f"got {self.reference_accel_fraction!r}")
-        for name in ("speed_margin", "straighten_max_distance_m", "stop_margin_m"):
+        for name in ("speed_margin", "straighten_max_distance_m", "straighten_allowance_m",
+                     "stop_margin_m"):
             _finite(owner, name, getattr(self, name), minimum=0.0)
         for name in ("straighten_hitch_deg", "phase_timeout_s", "max_time_s", "standstill_mps"):
             _finite(owner, name, getattr(self, name), minimum=0.0, strict=True)

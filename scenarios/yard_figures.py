@@ -1,0 +1,119 @@
+"""Drawing a yard: boundary, stalls, parked trailers, obstacles, and the point of least clearance.
+
+The point of least clearance is located at the samples of a motion (the certified value
+between samples is the certificate's job; a figure only needs where it happens): the body,
+the obstacle (or the boundary) and the nearest pair of points between them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from matplotlib.axes import Axes
+from shapely import ops
+from shapely.geometry import Polygon
+
+from scenarios.schema import Scenario
+from scenarios.yard_build import obstacle_kinds, yard_slot
+from vehicle.geometry import tractor_polygon, trailer_polygon
+from vehicle.params import VehicleParams
+from vehicle.yard import BOUNDARY, Slot, Yard
+
+__all__ = ["LeastClearance", "draw_least_clearance", "draw_yard", "least_clearance"]
+
+_FILL = {"parked trailer": "0.55", "parked tractor": "0.4", "box": "tab:brown",
+         "polygon": "tab:brown"}
+
+
+@dataclass(frozen=True)
+class LeastClearance:
+    """Where a motion comes closest to the yard (at its samples)."""
+
+    distance_m: float
+    """Distance at that sample (0 when touching or overlapping)."""
+    obstacle: str
+    """Obstacle name, or ``"boundary"``."""
+    body: str
+    """'tractor' or 'trailer'."""
+    index: int
+    """Sample index."""
+    body_point: tuple[float, float]
+    """Nearest point on the body."""
+    obstacle_point: tuple[float, float]
+    """Nearest point on the obstacle (or the boundary)."""
+
+
+def _targets(yard: Yard) -> list[tuple[str, object]]:
+    targets: list[tuple[str, object]] = [(o.name, Polygon(o.polygon)) for o in yard.obstacles]
+    if yard.boundary is not None:
+        targets.append((BOUNDARY, Polygon(yard.boundary).exterior))
+    return targets
+
+
+def least_clearance(states: np.ndarray, params: VehicleParams,
+                    yard: Yard | None) -> LeastClearance | None:
+    """The sample, body and obstacle of least distance (None for an empty yard)."""
+    rows = np.asarray(states, dtype=float).reshape(-1, 5)
+    if yard is None or yard.is_empty or rows.shape[0] == 0:
+        return None
+    best: LeastClearance | None = None
+    for body, outline in (("tractor", tractor_polygon), ("trailer", trailer_polygon)):
+        polys = np.array([outline(r, params) for r in rows], dtype=object)
+        for name, target in _targets(yard):
+            dist = shapely.distance(polys, target)
+            if name == BOUNDARY:  # a body leaving the area touches (or crosses) the ring
+                dist = np.where(shapely.within(polys, Polygon(yard.boundary)), dist, 0.0)
+            i = int(np.argmin(dist))
+            if best is None or dist[i] < best.distance_m:
+                pa, pb = ops.nearest_points(polys[i], target)
+                best = LeastClearance(float(dist[i]), name, body, i, (pa.x, pa.y), (pb.x, pb.y))
+    return best
+
+
+def _stall_outline(slot: Slot, width_m: float, k: int) -> np.ndarray:
+    stall = Slot(slot.x_m, slot.y_m, slot.heading_deg, width_m, slot.depth_m)
+    return stall.polygon(k * width_m)
+
+
+def draw_yard(ax: Axes, scenario: Scenario, yard: Yard | None) -> None:
+    """Boundary, stall outlines, parked vehicles and obstacles (named) on ``ax``."""
+    if yard is None:
+        return
+    if yard.boundary is not None:
+        ring = np.vstack([yard.boundary, yard.boundary[:1]])
+        ax.plot(ring[:, 0], ring[:, 1], color="k", linewidth=1.5, label="yard boundary")
+    spec = scenario.yard
+    if spec is not None and spec.stalls is not None:
+        st = spec.stalls
+        slot = yard_slot(scenario)
+        for n, k in enumerate([*range(-st.right, 0), *range(1, st.left + 1)]):
+            pts = _stall_outline(slot, st.width_m, k)
+            ring = np.vstack([pts, pts[:1]])
+            ax.plot(ring[:, 0], ring[:, 1], color="0.5", linewidth=0.8, linestyle=":",
+                    label="stalls" if n == 0 else None)
+    kinds = obstacle_kinds(scenario)
+    labelled: set[str] = set()
+    for ob in yard.obstacles:
+        kind = kinds.get(ob.name, "box")
+        label = None if kind in labelled else ("obstacle" if kind in ("box", "polygon")
+                                               else kind)
+        labelled.add(kind)
+        ax.fill(ob.polygon[:, 0], ob.polygon[:, 1], color=_FILL.get(kind, "tab:brown"),
+                alpha=0.6, zorder=1, label=label)
+        centre = ob.polygon.mean(axis=0)
+        ax.text(centre[0], centre[1], ob.name, fontsize=5, ha="center", va="center",
+                rotation=0, zorder=2)
+
+
+def draw_least_clearance(ax: Axes, least: LeastClearance | None,
+                         certified_m: float | None = None) -> None:
+    """Mark the point of least clearance: the nearest pair of points and the value."""
+    if least is None:
+        return
+    (bx, by), (ox, oy) = least.body_point, least.obstacle_point
+    value = least.distance_m if certified_m is None else certified_m
+    ax.plot([bx, ox], [by, oy], color="tab:red", linewidth=1.5, zorder=5)
+    ax.plot([bx], [by], marker="x", color="tab:red", markersize=8, zorder=5,
+            label=f"least clearance {value:.2f} m ({least.body}, {least.obstacle})")
