@@ -226,7 +226,8 @@ def _distances(states: np.ndarray, moves: np.ndarray, params: VehicleParams,
     # Pruning far samples cannot change any per-obstacle minimum when the kept band is wider
     # than the largest between-sample move (see vehicle.distance).
     keep = float(moves.max()) + 1e-6 if moves.size else 0.0
-    return yard_signed_distances(states, params, yard, keep_within_m=keep)
+    travel = np.concatenate([np.zeros((2, 1)), np.cumsum(moves, axis=1)], axis=1)
+    return yard_signed_distances(states, params, yard, keep_within_m=keep, travel=travel)
 
 
 def certify_path_clearance(s: Any, states: Any, kappa_bound: Any, params: VehicleParams,

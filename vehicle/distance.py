@@ -3,10 +3,10 @@
 API (for the planner, tracker and scenarios)::
 
     BODIES = ("tractor", "trailer")
-    yard_signed_distances(states (N, 5), params, yard, *, keep_within_m=inf)
+    yard_signed_distances(states (N, 5), params, yard, *, keep_within_m=inf, travel=None)
         -> ndarray (2, len(yard.names), N)   # [body, obstacle (yard.names order), state]
     body_rectangles(states, params) -> (Rectangles, Rectangles)   # tractor, trailer
-    rectangle_signed_distance(rect: Rectangles, polygon (m, 2)) -> ndarray (N,)
+    rectangle_signed_distance(rect: Rectangles, polygon (m, 2)) -> ndarray (N,)   # exact
     outside_pieces(boundary (n, 2)) -> tuple of convex polygons covering the boundary's outside
 
 Sign convention: positive = the gap between body and obstacle, negative = the penetration
@@ -26,23 +26,26 @@ negative, its magnitude the depth into the deepest piece (a minimum of 1-Lipschi
 so the certificates hold for it too). A body entirely beyond the box counts as at least the box
 margin outside.
 
-``keep_within_m`` prunes with bounding circles: a (body, obstacle) value is computed exactly
-where the circles' lower bound is within ``keep_within_m`` of the closest centre distance over
-all states, and is that lower bound elsewhere. The result stays a valid lower bound everywhere
-and exact near each obstacle's closest approach.
+``keep_within_m`` prunes: a (body, obstacle) value is computed exactly only where a cheap
+lower bound — the obstacle's bounding circle against the body rectangle, then the separating
+axis gap, and with ``travel`` the bound from the nearest computed samples (a value cannot
+drop faster than the body travels) — is within ``keep_within_m`` of an exact value already
+found; elsewhere it is that lower bound. The result is a lower bound everywhere and exact at
+each (body, obstacle) minimum. A certificate whose band exceeds the largest between-sample
+move gets exactly the per-obstacle bounds it would get from exact values everywhere.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from vehicle.convex import Convexes, Rectangles, circle_lower, pair_signed_distance
 from vehicle.kinematics import trailer_axle
 from vehicle.params import BodyOutline, VehicleParams
 from vehicle.yard import Yard
@@ -53,115 +56,8 @@ __all__ = ["BODIES", "Rectangles", "body_rectangles", "outside_pieces",
 BODIES = ("tractor", "trailer")
 """Body names, in the order of the first axis of :func:`yard_signed_distances`."""
 
-_TINY = 1e-12
-
-
-def _unit_normals(poly: np.ndarray) -> np.ndarray:
-    """Outward unit edge normals (m, 2) of a counter-clockwise polygon (m, 2)."""
-    edge = np.roll(poly, -1, axis=0) - poly
-    normal = np.stack([edge[:, 1], -edge[:, 0]], axis=-1)
-    return normal / np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), _TINY)
-
-
-def _point_segment(px: Any, py: Any, ax: np.ndarray, ay: np.ndarray, bx: np.ndarray,
-                   by: np.ndarray) -> np.ndarray:
-    """Distance from points (px, py) to segments a-b, component arrays broadcast together."""
-    ex, ey = bx - ax, by - ay
-    t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.maximum(ex * ex + ey * ey, _TINY),
-                0.0, 1.0)
-    return np.hypot(px - ax - t * ex, py - ay - t * ey)
-
-
-@dataclass(frozen=True)
-class Rectangles:
-    """N rectangles: centres (N,), headings (N,) and half extents along and across them."""
-
-    cx: np.ndarray
-    cy: np.ndarray
-    heading: np.ndarray
-    half_length: float
-    half_width: float
-    cos: np.ndarray = field(init=False, repr=False)
-    sin: np.ndarray = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "cos", np.cos(self.heading))
-        object.__setattr__(self, "sin", np.sin(self.heading))
-
-    def subset(self, mask: np.ndarray) -> Rectangles:
-        """The rectangles selected by a boolean mask or index array."""
-        return Rectangles(self.cx[mask], self.cy[mask], self.heading[mask], self.half_length,
-                          self.half_width)
-
-
-def _least_overlap(rect: Rectangles, u: np.ndarray, v: np.ndarray,
-                   polygon: np.ndarray) -> np.ndarray:
-    """Least projection overlap over both shapes' edge normals; negative: a separating axis."""
-    hl, hw = rect.half_length, rect.half_width
-    least = np.minimum(np.minimum(hl - u.min(0), u.max(0) + hl),
-                       np.minimum(hw - v.min(0), v.max(0) + hw))
-    normals = _unit_normals(polygon)
-    proj = polygon @ normals.T                      # (m vertices, m normals)
-    c, s = rect.cos, rect.sin
-    for (nx, ny), lo, hi in zip(normals, proj.min(axis=0), proj.max(axis=0), strict=True):
-        centre = rect.cx * nx + rect.cy * ny
-        reach = hl * np.abs(c * nx + s * ny) + hw * np.abs(c * ny - s * nx)
-        least = np.minimum(least, np.minimum(centre + reach - lo, hi - centre + reach))
-    return least
-
-
-def _gap(rect: Rectangles, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Distance between disjoint convex polygons: the least vertex-to-edge distance."""
-    hl, hw = rect.half_length, rect.half_width
-    to_rect = np.hypot(np.maximum(np.abs(u) - hl, 0.0), np.maximum(np.abs(v) - hw, 0.0)).min(0)
-    un, vn = np.roll(u, -1, axis=0), np.roll(v, -1, axis=0)
-    gap = to_rect
-    for px in (-hl, hl):
-        for py in (-hw, hw):
-            gap = np.minimum(gap, _point_segment(px, py, u, v, un, vn).min(0))
-    return gap
-
-
-def _local(rect: Rectangles, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Polygon vertices (m, N) in each rectangle's frame."""
-    c, s = rect.cos, rect.sin
-    dx, dy = poly[:, :1] - rect.cx, poly[:, 1:] - rect.cy
-    return c * dx + s * dy, c * dy - s * dx
-
-
-def rectangle_signed_distance(rect: Rectangles, polygon: Any,
-                              keep_within_m: float = math.inf) -> np.ndarray:
-    """Signed distance of each rectangle to one convex polygon.
-
-    Parameters
-    ----------
-    rect
-        N rectangles.
-    polygon
-        (m, 2) counter-clockwise convex polygon.
-    keep_within_m
-        Exact only where a cheap lower bound is within this of the least value (module
-        docstring); elsewhere that lower bound. ``inf``: exact everywhere.
-
-    Returns
-    -------
-    numpy.ndarray
-        (N,): the gap where disjoint, minus the penetration depth where they overlap.
-    """
-    poly = np.asarray(polygon, dtype=float)
-    u, v = _local(rect, poly)
-    overlap = _least_overlap(rect, u, v, poly)
-    out = -overlap                                   # exact inside; the axis gap outside
-    apart = overlap < 0.0
-    if math.isfinite(keep_within_m) and np.any(apart):
-        # the axis gap is a lower bound on the true gap; refine only near the least value
-        first = int(np.argmin(out))
-        least = out[first] if not apart[first] else float(
-            _gap(rect.subset(np.array([first])), u[:, [first]], v[:, [first]])[0])
-        apart &= out <= least + keep_within_m
-    if np.any(apart):
-        out[apart] = _gap(rect.subset(apart), u[:, apart], v[:, apart])
-    return out
+_STRIDE = 8
+"""With a travel bound, the samples computed first: every this many (and the last)."""
 
 
 def _merge_convex(pieces: list[Polygon]) -> list[Polygon]:
@@ -221,44 +117,83 @@ def _rectangles(body: BodyOutline, x: np.ndarray, y: np.ndarray,
 
 
 def body_rectangles(states: Any, params: VehicleParams) -> tuple[Rectangles, Rectangles]:
-    """Tractor and trailer outlines at states (N, 5), as :class:`Rectangles`."""
+    """Tractor and trailer outlines at states (N, 5), as :class:`~vehicle.convex.Rectangles`."""
     s = np.asarray(states, dtype=float).reshape(-1, 5)
     axle = trailer_axle(s, params.lengths)
     return (_rectangles(params.tractor, s[:, 0], s[:, 1], s[:, 2]),
             _rectangles(params.trailer, axle[:, 0], axle[:, 1], s[:, 3]))
 
 
-def _pruned(rect: Rectangles, polygon: np.ndarray, keep_within_m: float) -> np.ndarray:
-    """Signed distance of rectangles to one convex polygon, exact only near the closest approach."""
-    if not math.isfinite(keep_within_m):
-        return rectangle_signed_distance(rect, polygon)
-    centre = polygon.mean(axis=0)
-    radius = float(np.max(np.hypot(*(polygon - centre).T)))
-    # the polygon's bounding circle against each rectangle: a cheap lower bound
-    u, v = _local(rect, centre[None, :])
-    lower = np.hypot(np.maximum(np.abs(u[0]) - rect.half_length, 0.0),
-                     np.maximum(np.abs(v[0]) - rect.half_width, 0.0)) - radius
-    first = int(np.argmin(lower))
-    least = float(rectangle_signed_distance(rect.subset(np.array([first])), polygon)[0])
-    near = lower <= least + keep_within_m
-    out = lower
-    out[near] = rectangle_signed_distance(rect.subset(near), polygon, keep_within_m)
+def rectangle_signed_distance(rect: Rectangles, polygon: Any) -> np.ndarray:
+    """Exact signed distance (N,) of each rectangle to one convex polygon (m, 2), CCW."""
+    conv = Convexes.of([np.asarray(polygon, dtype=float)])
+    i = np.arange(rect.size)
+    return pair_signed_distance(rect, conv, i, np.zeros_like(i))
+
+
+def _grid(conv: Convexes, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pair indices (rectangle, polygon) of every polygon with every column, polygon-major."""
+    k, c = np.meshgrid(np.arange(conv.cx.size), cols, indexing="ij")
+    return c.ravel(), k.ravel()
+
+
+def _lipschitz(values: np.ndarray, cols: np.ndarray, travel: np.ndarray) -> np.ndarray:
+    """(K, N) lower bound from the values at the columns ``cols``: c_i >= c_j - |D_i - D_j|."""
+    n = travel.size
+    pos = np.clip(np.searchsorted(cols, np.arange(n), side="right") - 1, 0, cols.size - 2)
+    j0, j1 = cols[pos], cols[pos + 1]
+    out = np.maximum(values[:, pos] - (travel - travel[j0]),
+                     values[:, pos + 1] - (travel[j1] - travel))
+    out[:, cols] = values
     return out
 
 
-def _to_boundary(rect: Rectangles, boundary: np.ndarray, keep_within_m: float) -> np.ndarray:
-    out = np.min([_pruned(rect, p, keep_within_m) for p in outside_pieces(boundary)], axis=0)
+def _body(rect: Rectangles, conv: Convexes, keep: float, travel: np.ndarray | None) -> np.ndarray:
+    """(K, N) signed distances of one body's rectangles to every polygon (module docstring)."""
+    n, kk = rect.size, conv.cx.size
+    if not math.isfinite(keep):
+        every = np.arange(n)
+        return np.array([pair_signed_distance(rect, conv, every, np.full(n, j))
+                         for j in range(kk)]).reshape(kk, n)
+    thin = travel is not None and n > 2 * _STRIDE
+    cols = np.unique(np.r_[np.arange(0, n, _STRIDE), n - 1]) if thin else np.arange(n)
+    i, k = _grid(conv, cols)
+    coarse = circle_lower(rect, conv, i, k).reshape(kk, cols.size)
+    first = cols[np.argmin(coarse, axis=1)]
+    least = pair_signed_distance(rect, conv, first, np.arange(kk))      # exact: upper bounds
+    rows, at = np.nonzero(coarse <= least[:, None] + keep)
+    sub = coarse[rows, at]
+    exact = pair_signed_distance(rect, conv, cols[at], rows, cap=least[rows] + keep)
+    coarse[rows, at] = np.maximum(sub, exact)
+    if not thin:
+        return coarse
+    assert travel is not None
+    least = np.minimum(least, coarse.min(axis=1))
+    out = _lipschitz(coarse, cols, travel)
+    need = out <= least[:, None] + keep
+    need[:, cols] = False
+    rows, at = np.nonzero(need)
+    if rows.size:
+        band = least[rows] + keep
+        lower = np.maximum(out[rows, at], circle_lower(rect, conv, at, rows))
+        near = lower <= band
+        lower[near] = pair_signed_distance(rect, conv, at[near], rows[near], cap=band[near])
+        out[rows, at] = lower
+    return out
+
+
+def _beyond(rect: Rectangles, boundary: np.ndarray) -> np.ndarray:
+    """Rectangles reaching past the box the outside pieces cover (they are that far out)."""
     margin = _box_margin(boundary)
     lo, hi = boundary.min(axis=0) - margin, boundary.max(axis=0) + margin
     reach = math.hypot(rect.half_length, rect.half_width)
-    beyond = ((rect.cx - reach < lo[0]) | (rect.cx + reach > hi[0])
-              | (rect.cy - reach < lo[1]) | (rect.cy + reach > hi[1]))
-    out[beyond] = np.minimum(out[beyond], -margin)
-    return out
+    return ((rect.cx - reach < lo[0]) | (rect.cx + reach > hi[0])
+            | (rect.cy - reach < lo[1]) | (rect.cy + reach > hi[1]))
 
 
 def yard_signed_distances(states: Any, params: VehicleParams, yard: Yard, *,
-                          keep_within_m: float = math.inf) -> np.ndarray:
+                          keep_within_m: float = math.inf,
+                          travel: np.ndarray | None = None) -> np.ndarray:
     """Signed distance of each body to each obstacle of ``yard`` (and its boundary's outside).
 
     Parameters
@@ -270,7 +205,11 @@ def yard_signed_distances(states: Any, params: VehicleParams, yard: Yard, *,
     yard
         Obstacles and optional boundary.
     keep_within_m
-        Bounding-circle pruning (see the module docstring); ``inf``: every value exact.
+        Pruning band (see the module docstring); ``inf``: every value exact.
+    travel
+        (2, N) per body, nondecreasing: no point of the body moves farther than
+        ``travel[b, j] - travel[b, i]`` between samples i < j. Lets far samples be bounded
+        from their neighbours instead of computed (only with a finite ``keep_within_m``).
 
     Returns
     -------
@@ -279,10 +218,21 @@ def yard_signed_distances(states: Any, params: VehicleParams, yard: Yard, *,
         obstacles in ``yard.names`` order (the boundary last).
     """
     rects = body_rectangles(states, params)
-    out = np.empty((len(BODIES), len(yard.names), rects[0].cx.size))
+    n = rects[0].size
+    out = np.empty((len(BODIES), len(yard.names), n))
+    polygons = [o.polygon for o in yard.obstacles]
+    pieces = () if yard.boundary is None else outside_pieces(yard.boundary)
+    if not polygons and not pieces:
+        return out
+    conv = Convexes.of([*polygons, *pieces])
     for b, rect in enumerate(rects):
-        for k, obstacle in enumerate(yard.obstacles):
-            out[b, k] = _pruned(rect, obstacle.polygon, keep_within_m)
+        walk = None if travel is None else np.asarray(travel, dtype=float)[b]
+        values = _body(rect, conv, keep_within_m, walk)
+        out[b, :len(polygons)] = values[:len(polygons)]
         if yard.boundary is not None:
-            out[b, -1] = _to_boundary(rect, yard.boundary, keep_within_m)
+            assert yard.boundary is not None
+            bound = values[len(polygons):].min(axis=0)
+            far = _beyond(rect, yard.boundary)
+            bound[far] = np.minimum(bound[far], -_box_margin(yard.boundary))
+            out[b, -1] = bound
     return out

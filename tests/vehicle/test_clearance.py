@@ -289,3 +289,37 @@ def test_a_driven_trajectory_is_certified_against_a_finer_run():
 def test_bad_arguments_raise(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_a_small_obstacle_deep_inside_a_body_has_its_full_depth_even_when_pruned():
+    # a 0.1 m box at the tractor's centre: pushing it out sideways takes 1.25 + 0.05 m
+    tiny = box_polygon(2.1, 0.0, 0.0, 0.1, 0.1)
+    far = box_polygon(60.0, 0.0, 0.0, 1.0, 1.0)
+    states = np.array([STRAIGHT, STRAIGHT + [30.0, 0, 0, 0, 0]])
+    yard = _yard(tiny, far)
+    for keep in (math.inf, 0.5):
+        d = yard_signed_distances(states, PARAMS, yard, keep_within_m=keep)
+        assert d[0, 0, 0] == pytest.approx(-1.3, abs=1e-12)
+
+
+def _exact_certificate(s, states, kappa, yard):
+    """The certified bound per obstacle from exact distances everywhere (no pruning)."""
+    c = yard_signed_distances(states, PARAMS, yard)
+    tractor, trailer = point_speed_bounds(kappa, PARAMS)
+    move = np.array([tractor, trailer])[:, None, None] * np.abs(np.diff(s))
+    mid = (c[..., :-1] + c[..., 1:] - move) / 2
+    bound = np.minimum(np.minimum(c[..., :-1], c[..., 1:]), mid)
+    return dict(zip(yard.names, bound.min(axis=(0, 2)), strict=True))
+
+
+def test_pruned_certificates_equal_the_exact_ones():
+    s, states = integrate_path((0.0, 5.0, 0.0, 0.1), 60.0, 3001,
+                               lambda v: 0.1 * math.sin(v / 7.0), PARAMS, substeps=1)
+    rng = np.random.default_rng(11)
+    boxes = [box_polygon(*rng.uniform([-10, -20], [60, 30]), rng.uniform(0, 90), 2.0, 1.0)
+             for _ in range(8)]
+    yard = _yard(*boxes, boundary=box_polygon(25.0, 5.0, 5.0, 110.0, 70.0))
+    rep = certify_path_clearance(s, states, 0.1, PARAMS, yard)
+    exact = _exact_certificate(s, states, 0.1, yard)
+    assert rep.by_obstacle_m == pytest.approx(exact, abs=1e-12)
+    assert min(exact.values()) < 0 < max(exact.values())       # contacts and clear ones
