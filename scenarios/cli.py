@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -90,6 +91,10 @@ def _print_track(outcome: CaseOutcome) -> None:
         print(f"plan     {p.model}/{p.continuity}: {p.status}; length {p.length_m:.2f} m "
               f"(Dubins bound {p.lower_bound_length_m:.2f} m, ratio {p.length_ratio:.4f}), "
               f"certified R_min {p.min_radius_m:.2f} m, {outcome.plan_time_s:.2f} s")
+        if p.legs and math.isfinite(p.clearance_m):
+            print(f"legs     {', '.join(f'{g.direction} {g.length_m:.2f} m' for g in p.legs)}; "
+                  f"certified clearance {p.clearance_m:.3f} m, max |hitch| "
+                  f"{p.max_hitch_deg:.2f}°")
     else:
         print(f"plan     {p.model}/{p.continuity}: {p.status} after {outcome.plan_time_s:.2f} s")
     tr = outcome.tracking

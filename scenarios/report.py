@@ -120,10 +120,15 @@ def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,
     return fig
 
 
-def _mark_least(ax: Any, result: TrackResult, params: VehicleParams, yard: Any) -> None:
+def _mark_least(ax: Any, result: TrackResult, params: VehicleParams,
+                yard: Any) -> np.ndarray:
+    """Mark the point of least clearance; return the marked points (k, 2) for the limits."""
     least = least_clearance(result.state, params, yard)
     certified = None if result.clearance is None else float(result.clearance.min_m)
     draw_least_clearance(ax, least, certified)
+    if least is None:
+        return np.zeros((0, 2))
+    return np.array([least.body_point, least.obstacle_point])
 
 
 def figure_path_profiles(path: SampledPath, min_radius_m: float) -> Figure:
@@ -234,10 +239,13 @@ def write_gif(out: Path, scenario: Scenario, params: VehicleParams, path: Sample
     yard = build_yard(scenario)
     draw_yard(ax, scenario, yard)
     draw_slot(ax, sl.x_m, sl.y_m, sl.heading_deg, sl.width_m, sl.depth_m)
-    _mark_least(ax, result, params, yard)
+    marked = _mark_least(ax, result, params, yard)
     ax.plot(path.x, path.y, color="k", linestyle="--", linewidth=1.0)
-    xs = np.concatenate([result.state[:, 0], path.x])
-    ys = np.concatenate([result.state[:, 1], path.y, [sl.y_m - sl.depth_m]])
+    fronts = result.state[:, :2] + params.tractor.front_m * np.column_stack(
+        [np.cos(result.state[:, 2]), np.sin(result.state[:, 2])])
+    xs = np.concatenate([result.state[:, 0], path.x, marked[:, 0]])
+    ys = np.concatenate([result.state[:, 1], path.y, [sl.y_m - sl.depth_m], fronts[:, 1],
+                         marked[:, 1]])
     ax.set_aspect("equal", adjustable="box")  # fixed limits: the frame must not move
     ax.set_xlim(xs.min() - 15, xs.max() + 15)
     ax.set_ylim(ys.min() - 5, ys.max() + 5)

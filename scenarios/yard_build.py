@@ -148,7 +148,7 @@ def _check_start(scenario: Scenario, yard: Yard, spec: YardSpec) -> None:
 
 
 def build_yard(scenario: Scenario) -> Yard | None:
-    """The scenario's yard (None without a ``yard:`` section).
+    """The scenario's yard (None without a ``yard:`` section, or when it holds nothing).
 
     Raises
     ------
@@ -178,6 +178,8 @@ def build_yard(scenario: Scenario) -> Yard | None:
         raise YardInputError(f"yard.{exc.key}", exc.reason) from None
     except ValueError as exc:
         raise YardInputError("yard", str(exc)) from None
+    if yard.is_empty:  # nothing to keep clear of: the open plane, exactly as without a yard
+        return None
     _check_start(scenario, yard, spec)
     return yard
 
@@ -196,7 +198,8 @@ def obstacle_kinds(scenario: Scenario) -> dict[str, str]:
 
 
 def _points(pts: np.ndarray) -> str:
-    return "[" + ", ".join(f"[{x:.3f}, {y:.3f}]" for x, y in pts) + "]"
+    clean = np.round(pts, 3) + 0.0  # no "-0.000"
+    return "[" + ", ".join(f"[{x:.3f}, {y:.3f}]" for x, y in clean) + "]"
 
 
 def describe_yard(scenario: Scenario, yard: Yard) -> list[str]:

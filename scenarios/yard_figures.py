@@ -117,3 +117,5 @@ def draw_least_clearance(ax: Axes, least: LeastClearance | None,
     ax.plot([bx, ox], [by, oy], color="tab:red", linewidth=1.5, zorder=5)
     ax.plot([bx], [by], marker="x", color="tab:red", markersize=8, zorder=5,
             label=f"least clearance {value:.2f} m ({least.body}, {least.obstacle})")
+    ax.annotate(f"{value:.2f} m", (bx, by), xytext=(6, -10), textcoords="offset points",
+                fontsize=7, color="tab:red", zorder=5)

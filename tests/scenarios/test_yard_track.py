@@ -5,10 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from scenarios.cli import main
 from scenarios.report import tracking_summary
+from scenarios.yard_figures import least_clearance
 from tests.tracker.conftest import start_state, straight_path
 from tracker.closed_loop import run
 from tracker.nmpc import NmpcTracker
@@ -25,7 +27,7 @@ def test_track_paper_yard_parks_without_contact(tmp_path: Path,
                                                 capsys: pytest.CaptureFixture[str]) -> None:
     summary_path = tmp_path / "s.json"
     assert main(["track", "paper-yard", "--out", str(tmp_path), "--json",
-                 str(summary_path)]) == 0
+                 str(summary_path), "--gif"]) == 0
     out = capsys.readouterr().out
     assert "yard     driven clearance" in out and "contact no" in out
     summary = json.loads(summary_path.read_text())
@@ -42,7 +44,7 @@ def test_track_paper_yard_parks_without_contact(tmp_path: Path,
     assert plan["clearance_m"] >= 0.3 and set(plan["clearance_by_obstacle_m"]) == NAMES
     assert plan["max_hitch_deg"] <= summary["scenario"]["vehicle"]["max_hitch_deg"]
     assert summary["scenario"]["yard"]["stalls"]["occupied"] == [-3, -2, -1, 1, 2, 3]
-    for name in ("scene.png", "trajectory.csv"):
+    for name in ("scene.png", "trajectory.csv", "animation.gif"):
         assert (tmp_path / name).stat().st_size > 1000
 
 
@@ -66,3 +68,17 @@ def test_summary_keys_with_and_without_a_yard() -> None:
     # Adding a yard only adds keys: every open-plane key is still there.
     assert set(open_plane) <= set(yard)
     json.dumps(yard, allow_nan=False)
+
+
+def test_least_clearance_finds_the_body_obstacle_and_point_pair() -> None:
+    params = VehicleParams()
+    # Tractor rear axle at the origin heading +x: its front edge is at x = 5.2 m.
+    states = np.array([[0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0, 0.0]])
+    wall = Obstacle("wall", box_polygon(7.2, 0.0, 0.0, 1.0, 10.0))
+    least = least_clearance(states, params, Yard(obstacles=(wall,)))
+    assert least is not None
+    assert (least.obstacle, least.body, least.index) == ("wall", "tractor", 1)
+    assert least.distance_m == pytest.approx(0.5)
+    assert least.body_point[0] == pytest.approx(6.2)
+    assert least.obstacle_point[0] == pytest.approx(6.7)
+    assert least_clearance(states, params, None) is None
