@@ -24,6 +24,8 @@ METRIC_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("final_stop_error_m", "tracking", "final_stop_error_m"),
     ("max_hitch_deg", "tracking", "max_hitch_deg"),
     ("min_wall_clearance_m", "tracking", "min_wall_clearance_m"),
+    ("plan_clearance_m", "plan", "clearance_m"),
+    ("min_clearance_m", "tracking", "min_clearance_m"),
     ("step_time_median_ms", "tracking", "step_time_median_ms"),
     ("step_time_p99_ms", "tracking", "step_time_p99_ms"),
     ("fallbacks", "tracking", "fallbacks"),

@@ -4,7 +4,8 @@ Each control step the controller gets the plant's *measurement* (never the true 
 reference window of the current phase and the speed it applied last; the returned input is
 held over the step (zero-order hold). Phases end when their reference has come to rest and
 the truck has stopped. Whether the truck is parked is decided afterwards by independent
-checks of the final true state (:func:`parked_checks`), not by the solver.
+checks of the final true state (:func:`parked_checks`), not by the solver; in a yard also by
+the certified clearance of the whole driven motion (no contact at any time).
 """
 
 from __future__ import annotations

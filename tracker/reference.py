@@ -2,7 +2,9 @@
 
 1. **forward**: the tractor rear axle drives along the planned path at the forward speed;
 2. **straighten**: it drives on along the slot's centre line until the trailer has lined up
-   (|hitch| and trailer heading error small) or a set distance has passed, then stops;
+   (|hitch| and trailer heading error small), then stops: at the latest at the plan's cusp
+   (its straighten extension) plus an allowance, never past the room a yard leaves along the
+   line, and never farther than a set distance;
 3. **reverse**: the trailer axle backs along the slot's centre line until the trailer's rear
    edge is at the stop position.
 
