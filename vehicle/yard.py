@@ -6,6 +6,23 @@ the driven clearance against it. Obstacles are convex polygons (boxes, parked tr
 pillars; a non-convex area is given as several convex pieces), counter-clockwise, in world
 coordinates. The boundary is the drivable area (the apron plus the target slot); everything
 outside it is an obstacle called ``"boundary"``.
+
+API (for the planner, tracker and scenarios)::
+
+    Slot(x_m, y_m, heading_deg, width_m, depth_m)   .to_world(along, side), .polygon(offset)
+    Obstacle(name, polygon (m, 2))                   convex, stored counter-clockwise
+    Yard(obstacles, boundary=None, clearance_m=0.0)  .names (obstacles, then "boundary")
+    box_polygon(x_m, y_m, heading_deg, length_m, width_m) -> (4, 2)
+    dock_yard(slot, *, clearance_m, apron_depth_m=None, apron_half_width_m=None,
+              boundary=None, stall_width_m=None, left=0, right=0, occupied=(),
+              parked="trailer", parked_vehicle=None, obstacles=()) -> Yard
+    start_overlaps(yard, state (5,), params) -> list[StartOverlap(name, depth_m)]
+    YardError(ValueError): .key ("stalls.width_m", "boundary", "obstacles[2]", ...), .reason
+
+Stall k of a dock lies at side offset k · stall_width_m (k > 0 on the slot's left looking
+out, k < 0 on its right), as deep as the slot; an occupied stall holds a parked trailer
+named ``stall+k`` / ``stall-k`` (rear at the stall's back, facing out), with ``parked="rig"``
+also its tractor ``stall+k-tractor`` (hitch straight, at the kingpin geometry).
 """
 
 from __future__ import annotations

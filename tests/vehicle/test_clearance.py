@@ -295,7 +295,7 @@ def test_a_small_obstacle_deep_inside_a_body_has_its_full_depth_even_when_pruned
     # a 0.1 m box at the tractor's centre: pushing it out sideways takes 1.25 + 0.05 m
     tiny = box_polygon(2.1, 0.0, 0.0, 0.1, 0.1)
     far = box_polygon(60.0, 0.0, 0.0, 1.0, 1.0)
-    states = np.array([STRAIGHT, STRAIGHT + [30.0, 0, 0, 0, 0]])
+    states = np.array([STRAIGHT, STRAIGHT + np.array([30.0, 0, 0, 0, 0])])
     yard = _yard(tiny, far)
     for keep in (math.inf, 0.5):
         d = yard_signed_distances(states, PARAMS, yard, keep_within_m=keep)

@@ -167,3 +167,16 @@ def test_start_overlaps_names_and_measures():
 
 def test_an_empty_yard_has_no_overlaps():
     assert start_overlaps(Yard(), [0.0, 0.0, 0.0, 0.0, 0.0], PARAMS) == []
+
+
+def test_a_turned_slot_lays_its_stalls_out_in_its_own_frame():
+    slot = Slot(-3.0, 4.0, 30.0, 4.0, 16.0)
+    yard = dock_yard(slot, clearance_m=0.3, apron_depth_m=30.0, apron_half_width_m=40.0,
+                     stall_width_m=4.0, left=2, right=1, occupied=(-1, 2))
+    for ob, k in zip(yard.obstacles, (-1, 2), strict=True):
+        centre = Polygon(ob.polygon).centroid
+        along = -16.0 + PARAMS.trailer.length_m / 2
+        assert np.allclose([centre.x, centre.y], slot.to_world(along, 4.0 * k))
+    area = Polygon(yard.boundary)
+    assert len(yard.boundary) == 8 and area.is_valid
+    assert area.area == pytest.approx(30 * 80 + 16 * 4 * 4.0)
