@@ -21,6 +21,7 @@ import math
 import statistics
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -110,10 +111,10 @@ def run(sizes: list[int], repeats: int) -> dict[str, Any]:
         report = certify_path_clearance(s, states, KAPPA, PARAMS, yard)
         exact = exact_certificate(s, states, yard)
         agree = max(abs(report.by_obstacle_m[k] - v) for k, v in exact.items())
-        t_cert = _median_s(lambda s=s, st=states: certify_path_clearance(s, st, KAPPA, PARAMS,
-                                                                           yard), repeats)
-        t_exact = _median_s(lambda s=s, st=states: exact_certificate(s, st, yard), repeats)
-        t_shapely = _median_s(lambda st=states: shapely_gaps(st, yard), repeats)
+        t_cert = _median_s(partial(certify_path_clearance, s, states, KAPPA, PARAMS, yard),
+                           repeats)
+        t_exact = _median_s(partial(exact_certificate, s, states, yard), repeats)
+        t_shapely = _median_s(partial(shapely_gaps, states, yard), repeats)
         rows.append({"states": n, "obstacles": len(yard.obstacles), "boundary": True,
                      "certified_min_m": report.min_m, "sampled_min_m": report.sampled_min_m,
                      "max_difference_to_exact_m": agree, "certify_ms": t_cert * 1e3,
