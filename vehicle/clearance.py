@@ -21,8 +21,8 @@ n0 (t1, n1) the tractor's (trailer's) heading and left unit vectors. Then dp0/ds
 dθ0/ds = d κ.
 
 *Tractor.* A body point at (u, w) in the tractor frame (from the rear axle) moves with
-dp/ds = d ((1 − κ w) t0 + κ u n0), so |dp/ds| ≤ √((1 + K |w|)² + K² u²) (the brief bound
-1 + K ρ, tightened). This is convex in (u, w), so its maximum over the body is at a corner.
+dp/ds = d ((1 − κ w) t0 + κ u n0), so |dp/ds| ≤ √((1 + K |w|)² + K² u²), tighter than
+1 + K ρ (ρ = |(u, w)|). It is convex in (u, w), so its maximum over the body is at a corner.
 
 *Trailer.* The kingpin k = p0 + a t0 moves with dk/ds = d (t0 + a κ n0), |dk/ds| = √(1 + a²κ²)
 =: S. The trailer axle A = k − L1 t1 cannot slip sideways, so dA/ds = V t1 with V = dk/ds · t1,
@@ -44,6 +44,10 @@ the kingpin): every sampled trailer value is lowered by that before the interval
 *Driven trajectories.* Over a time step dt at speed |v|, |Δs| ≤ |v| dt; with steering rate
 ≤ r, |δ| on the step is ≤ (|δ_k| + |δ_{k+1}| + r dt) / 2 and never beyond the steering stop, so
 K = tan(that) / L0. Pass the *true* vehicle (the plant's lengths) and true states.
+
+*Cost.* The sampled distances come from ``vehicle.distance`` pruned with a band wider than
+the largest between-sample move, which gives exactly the bounds that exact distances at
+every sample would give.
 
 *Hitch.* dψ/ds = d κ − dθ1/ds, so |dψ/ds| ≤ K + √(1 + a² K²) / L1 and the same interval
 argument bounds max |ψ| by (|ψ_k| + |ψ_{k+1}| + Λ_ψ Δs) / 2.
