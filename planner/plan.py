@@ -449,6 +449,10 @@ def plan(task: PlanTask, settings: PlanSettings | None = None) -> PlanResult:
     (:func:`plan_path`); with them the whole manoeuvre as legs, certified for the hitch limit
     and, in a yard, for clearance (:func:`planner.manoeuvre.plan_manoeuvre`).
     """
+    if settings is not None and settings.manoeuvre == "alley-dock":
+        from planner.alley import plan_alley  # the slot defines the end, not the goal
+
+        return plan_alley(task, settings)
     if task.vehicle is None or task.slot is None:
         return plan_path(task, settings)
     from planner.manoeuvre import plan_manoeuvre  # it builds on plan_path

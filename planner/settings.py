@@ -24,8 +24,12 @@ from vehicle.yard import Slot, Yard
 
 __all__ = [
     "CONTINUITIES",
+    "CUSP_STEERINGS",
+    "MANOEUVRES",
     "MODELS",
     "Continuity",
+    "CuspSteering",
+    "Manoeuvre",
     "Model",
     "PlanSettings",
     "PlanTask",
@@ -34,8 +38,12 @@ __all__ = [
 
 Model = Literal["quadratic", "cubic", "bspline", "hybrid"]
 Continuity = Literal["g1", "g2"]
+Manoeuvre = Literal["paper", "alley-dock"]
+CuspSteering = Literal["at-rest", "continuous"]
 MODELS: tuple[str, ...] = get_args(Model)
 CONTINUITIES: tuple[str, ...] = get_args(Continuity)
+MANOEUVRES: tuple[str, ...] = get_args(Manoeuvre)
+CUSP_STEERINGS: tuple[str, ...] = get_args(CuspSteering)
 
 
 def _finite(name: str, value: Any) -> float:
@@ -208,8 +216,20 @@ class PlanSettings:
     """Seed of the random multi-starts (deterministic)."""
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     """Extra options passed through to ``nlpsol('ipopt')``, e.g. ``{"ipopt.tol": 1e-9}``."""
+    manoeuvre: Manoeuvre = "paper"
+    """``paper``: the forward leg to the goal, then straight back (the paper's manoeuvre).
+    ``alley-dock``: forward to a cusp the optimiser chooses, then reverse with the trailer
+    turning into the slot (the slot defines the end; the goal is not used)."""
+    max_legs: int = 4
+    """Most legs of an ``alley-dock`` manoeuvre (>= 2: forward and reverse)."""
+    end_hitch_deg: float = 1.0
+    """``alley-dock``: the hitch |ψ| at the end is at most this (deg, in (0, 90))."""
+    cusp_steering: CuspSteering = "at-rest"
+    """At a cusp the truck stands still: ``at-rest`` lets it steer there (the curvature may
+    jump), ``continuous`` keeps the steering curvature continuous across the cusp."""
 
     def __post_init__(self) -> None:
+        self._check_manoeuvre()
         if self.model not in MODELS:
             raise ValueError(f"unknown model {self.model!r}; allowed: {', '.join(MODELS)}")
         if self.continuity not in CONTINUITIES:
@@ -239,6 +259,22 @@ class PlanSettings:
             raise ValueError(f"solver_options must be a mapping, got {self.solver_options!r}")
         # frozen all the way down: a read-only copy, so a cached problem's key cannot change
         object.__setattr__(self, "solver_options", MappingProxyType(dict(self.solver_options)))
+
+    def _check_manoeuvre(self) -> None:
+        if self.manoeuvre not in MANOEUVRES:
+            raise ValueError(f"unknown manoeuvre {self.manoeuvre!r}; allowed: "
+                             f"{', '.join(MANOEUVRES)}")
+        if self.cusp_steering not in CUSP_STEERINGS:
+            raise ValueError(f"unknown cusp_steering {self.cusp_steering!r}; allowed: "
+                             f"{', '.join(CUSP_STEERINGS)}")
+        v = self.max_legs
+        if isinstance(v, bool) or not isinstance(v, int) or v < 2:
+            raise ValueError(f"max_legs must be an integer >= 2 (a forward and a reverse "
+                             f"leg), got {v!r}")
+        hitch = _finite("end_hitch_deg", self.end_hitch_deg)
+        if not 0.0 < hitch < 90.0:
+            raise ValueError(f"end_hitch_deg must be in (0, 90), got {hitch}")
+        object.__setattr__(self, "end_hitch_deg", hitch)
 
     @property
     def sharpness_per_m2(self) -> float:

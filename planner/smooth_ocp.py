@@ -413,13 +413,15 @@ def _fit_legs(e: _Ends, kappa: np.ndarray, start: np.ndarray, span: np.ndarray,
 
 def quintic_chain(sol: OcpSolution, task: PlanTask, sigma: float, max_span: int = 24,
                   max_turn_rad: float = math.radians(45.0), fidelity: float = 2e-3,
-                  z_limit: float = 1.0 - 5e-5, u_limit: float = 1.0) -> PiecewiseBezier:
+                  z_limit: float = 1.0 - 5e-5, u_limit: float = 1.0,
+                  end_curvature: float = 0.0) -> PiecewiseBezier:
     """G2 Hermite quintics through the OCP's nodes, pieces grown greedily (module docstring).
 
     A span of OCP intervals becomes one piece when its fitted quintic stays within
     ``z_limit`` (|κ|·R_min) and ``u_limit`` (|dκ/ds|/σ_max) at the fit samples and within
     ``fidelity`` (in κ·R_min) of the OCP's curvature; spans of one interval are always taken.
-    The first and last nodes are replaced by the task's exact poses.
+    The first and last nodes are replaced by the task's exact poses; the chain ends with
+    ``end_curvature`` (1/m; 0 for the goal, the cusp's curvature for a leg of a manoeuvre).
     """
     nodes = sol.nodes.copy()
     n = nodes.shape[0] - 1
@@ -428,7 +430,7 @@ def quintic_chain(sol: OcpSolution, task: PlanTask, sigma: float, max_span: int 
     nodes[0, 2] = task.start_heading_rad
     nodes[0, 3] = task.start_curvature
     nodes[n, :2] = task.goal_xy
-    nodes[n, 3] = 0.0
+    nodes[n, 3] = end_curvature
     h = sol.length_m / n
     kappa = nodes[:, 3]
     theta = nodes[:, 2]

@@ -1,0 +1,324 @@
+"""The alley dock: a fine-grid reference OCP beside the planner, lengths and times as ratios.
+
+The reference is independent of :mod:`planner.alley`'s formulation so it can check it: direct
+multiple shooting in arc length on the shared model (:func:`vehicle.kinematics.dynamics` with
+unit speed of direction d = ±1 and the input dδ/ds, i.e. the time model divided by |v|),
+state (x, y, θ0, θ1, δ), two legs (forward, cusp, reverse) with free lengths, and its own
+collision formulation: at every node the exact distance from a point to a rectangle,
+``|max(|u| − hu, 0), max(|w| − hw, 0)|`` (C1 outside the rectangle, where the constraint
+lives), for the obstacles' corners against both body rectangles *and* for the bodies' corners
+plus points along the trailer's long sides against the obstacle rectangles. The drivable area
+is half-planes (apron wall, apron sides, slot back) plus two rectangles that stand for the dock
+face beside the stall row. Bounds: |κ| <= 1/R_min, |dκ/ds| <= δ̇_max / (L0 v) with each leg's
+speed, |ψ| <= ψ_max, the start at rest with its steering, the end with the trailer axle at
+the stop position, the trailer along the slot and |ψ| <= end_hitch_deg. The steering may jump
+at the cusp (at rest). The result is checked with :func:`vehicle.clearance.certify_path_clearance`
+on a dense re-integration, so its length is a valid comparison only when that check passes.
+
+    python benchmarks/bench_alley.py [--nodes N] [--repeats K] [--json PATH] [--apron-bisect]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from vehicle.clearance import certify_hitch, certify_path_clearance
+from vehicle.kinematics import dynamics
+from vehicle.params import VehicleParams
+from vehicle.yard import Slot, Yard, dock_yard
+
+R_MIN = 15.0
+CLEARANCE = 0.3
+STOP_MARGIN = 0.5
+END_HITCH_DEG = 1.0
+SLOT = Slot(0.0, 0.0, 90.0, 3.6, 16.0)
+START = (-30.0, 18.0, 0.0)  # rear axle 30 m left of the centre line, 18 m out, heading +x
+
+
+def dock_alley_yard(apron_depth_m: float = 36.0, stall_width_m: float = 3.6) -> Yard:
+    """The dock-alley yard: three occupied stalls each side, apron 60 m to each side."""
+    return dock_yard(SLOT, clearance_m=CLEARANCE, apron_depth_m=apron_depth_m,
+                     apron_half_width_m=60.0, stall_width_m=stall_width_m, left=3, right=3,
+                     occupied=(-3, -2, -1, 1, 2, 3))
+
+
+@dataclass(frozen=True)
+class _Box:
+    """A rectangle: centre, unit axis along its length, half length, half width."""
+
+    c: np.ndarray
+    t: np.ndarray
+    hu: float
+    hw: float
+
+    @staticmethod
+    def of(poly: np.ndarray) -> _Box:
+        p = np.asarray(poly, dtype=float)
+        e0, e1 = p[1] - p[0], p[2] - p[1]
+        if abs(float(np.dot(e0, e1))) > 1e-6 * float(np.dot(e0, e0)) or p.shape[0] != 4:
+            raise ValueError("the reference OCP handles rectangular obstacles only")
+        if np.linalg.norm(e0) < np.linalg.norm(e1):
+            e0, e1 = e1, e0
+        return _Box(p.mean(axis=0), e0 / np.linalg.norm(e0), float(np.linalg.norm(e0)) / 2,
+                    float(np.linalg.norm(e1)) / 2)
+
+    def corners(self) -> np.ndarray:
+        n = np.array([-self.t[1], self.t[0]])
+        return np.array([self.c + su * self.hu * self.t + sw * self.hw * n
+                         for su, sw in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+
+
+def _dist(px: Any, py: Any, cx: Any, cy: Any, tx: Any, ty: Any, hu: Any, hw: Any) -> Any:
+    """Distance of a point to a rectangle (outside; inside: minus the depth, for gradients)."""
+    dx, dy = px - cx, py - cy
+    du = ca.fabs(dx * tx + dy * ty) - hu
+    dw = ca.fabs(-dx * ty + dy * tx) - hw
+    out = ca.sqrt(ca.fmax(du, 0) ** 2 + ca.fmax(dw, 0) ** 2 + 1e-8)
+    return out + ca.fmin(ca.fmax(du, dw), 0)
+
+
+def _body_points(st: Any, v: VehicleParams, side_points: int = 3) -> tuple[list, list]:
+    """Body frames (centre, axis, half sizes) and sample points of both bodies at a state."""
+    x, y, th0, th1 = st[0], st[1], st[2], st[3]
+    a, l1 = v.coupling_offset_m, v.trailer_wheelbase_m
+    ax = x + a * ca.cos(th0) - l1 * ca.cos(th1)
+    ay = y + a * ca.sin(th0) - l1 * ca.sin(th1)
+    frames, points = [], []
+    for (ox, oy, th, body, extra) in ((x, y, th0, v.tractor, 0), (ax, ay, th1, v.trailer,
+                                                                  side_points)):
+        c, s = ca.cos(th), ca.sin(th)
+        mid = (body.front_m - body.rear_overhang_m) / 2
+        frames.append((ox + mid * c, oy + mid * s, c, s, body.length_m / 2, body.width_m / 2))
+        half = body.width_m / 2
+        lons = [-body.rear_overhang_m, body.front_m]
+        lons += list(np.linspace(-body.rear_overhang_m, body.front_m, extra + 2)[1:-1])
+        for lon in lons:
+            for lat in (-half, half):
+                points.append((ox + lon * c - lat * s, oy + lon * s + lat * c))
+    return frames, points
+
+
+class ReferenceOcp:
+    """The two-leg alley-dock OCP on ``nodes`` intervals per leg (module docstring)."""
+
+    def __init__(self, yard: Yard, vehicle: VehicleParams, slot: Slot, nodes: int = 120,
+                 apron_depth_m: float = 36.0) -> None:
+        self.v, self.slot, self.n = vehicle, slot, int(nodes)
+        n = self.n
+        lengths = vehicle.lengths
+        sig = [vehicle.max_steer_rate_radps / (vehicle.tractor_wheelbase_m * sp)
+               for sp in (vehicle.forward_speed_mps, vehicle.reverse_speed_mps)]
+        xs = [ca.SX.sym(f"X{leg}", 5, n + 1) for leg in range(2)]
+        us = [ca.SX.sym(f"U{leg}", n) for leg in range(2)]
+        ls = ca.SX.sym("L", 2)
+        g, lbg, ubg = [], [], []
+
+        def add(expr: Any, lo: float, hi: float) -> None:
+            g.append(expr)
+            lbg.extend([lo] * int(expr.numel()))
+            ubg.extend([hi] * int(expr.numel()))
+
+        obstacles = [_Box.of(o.polygon) for o in yard.obstacles]
+        # the dock face beside the stall row, as two big blocks (slot frame → world)
+        row = 3.5 * slot.width_m
+        for sgn in (-1.0, 1.0):
+            centre = slot.to_world(-50.0, sgn * (row + 50.0))
+            obstacles.append(_Box(centre, slot.direction, 50.0, 50.0))
+        req = yard.clearance_m + 1e-3
+        for leg in range(2):
+            d = 1.0 if leg == 0 else -1.0
+            h = ls[leg] / n
+            for k in range(n):
+                xk, uk = xs[leg][:, k], ca.vertcat(d, us[leg][k])
+                k1 = dynamics(xk, uk, lengths)
+                k2 = dynamics(xk + h / 2 * k1, uk, lengths)
+                k3 = dynamics(xk + h / 2 * k2, uk, lengths)
+                k4 = dynamics(xk + h * k3, uk, lengths)
+                add(xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4) - xs[leg][:, k + 1], 0.0, 0.0)
+                dl = xs[leg][4, k]
+                add(us[leg][k] / (vehicle.tractor_wheelbase_m * ca.cos(dl) ** 2) / sig[leg],
+                    -1.0, 1.0)
+            for k in range(1, n + 1):
+                st = xs[leg][:, k]
+                add(st[2] - st[3], -vehicle.max_hitch_rad, vehicle.max_hitch_rad)
+                frames, points = _body_points(st, vehicle)
+                along = [(px - slot.x_m) * slot.direction[0] + (py - slot.y_m) * slot.direction[1]
+                         for px, py in points]
+                side = [(px - slot.x_m) * slot.normal[0] + (py - slot.y_m) * slot.normal[1]
+                        for px, py in points]
+                add(ca.vertcat(*along), -slot.depth_m + req, apron_depth_m - req)
+                add(ca.vertcat(*side), -60.0 + req, 60.0 - req)
+                cons = []
+                for ob in obstacles:
+                    for px, py in points:
+                        cons.append(_dist(px, py, ob.c[0], ob.c[1], ob.t[0], ob.t[1], ob.hu,
+                                          ob.hw))
+                    for qx, qy in ob.corners():
+                        for fx, fy, c, s, hu, hw in frames:
+                            cons.append(_dist(qx, qy, fx, fy, c, s, hu, hw))
+                add(ca.vertcat(*cons), req, math.inf)
+        # cusp: pose continuous; steering may jump (at rest)
+        add(xs[0][:4, n] - xs[1][:4, 0], 0.0, 0.0)
+        end = xs[1][:, n]
+        axle = ca.vertcat(end[0] + vehicle.coupling_offset_m * ca.cos(end[2])
+                          - vehicle.trailer_wheelbase_m * ca.cos(end[3]),
+                          end[1] + vehicle.coupling_offset_m * ca.sin(end[2])
+                          - vehicle.trailer_wheelbase_m * ca.sin(end[3]))
+        add(axle - ca.DM(self.stop_axle()), 0.0, 0.0)
+        w = ca.vertcat(ca.vec(xs[0]), ca.vec(xs[1]), us[0], us[1], ls)
+        reg = 1e-3 * (ca.sumsqr(us[0]) * ls[0] + ca.sumsqr(us[1]) * ls[1]) / n
+        self.nw = int(w.numel())
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": 3000, "ipopt.tol": 1e-8}
+        self.solver = ca.nlpsol("alley_ref", "ipopt",
+                                {"x": w, "f": ls[0] + ls[1] + reg, "g": ca.vertcat(*g)}, opts)
+        self.sig = sig
+
+    def stop_axle(self) -> np.ndarray:
+        """The trailer axle at the stop: rear edge ``STOP_MARGIN`` before the slot's back."""
+        along = -(self.slot.depth_m - STOP_MARGIN) + self.v.trailer.rear_overhang_m
+        return self.slot.to_world(along, 0.0)
+
+    def bounds(self, start: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+        n, v = self.n, self.v
+        dmax = math.atan(v.tractor_wheelbase_m / R_MIN)
+        inf = math.inf
+        lo = [np.tile([-inf, -inf, -inf, -inf, -dmax], (n + 1, 1)) for _ in range(2)]
+        hi = [np.tile([inf, inf, inf, inf, dmax], (n + 1, 1)) for _ in range(2)]
+        lo[0][0] = hi[0][0] = [start[0], start[1], start[2], start[2], 0.0]
+        th = self.slot.heading_rad
+        lo[1][n, 3] = hi[1][n, 3] = th
+        eh = math.radians(END_HITCH_DEG)
+        lo[1][n, 2], hi[1][n, 2] = th - eh, th + eh
+        lbx = np.concatenate([lo[0].T.ravel(order="F"), lo[1].T.ravel(order="F"),
+                              np.full(2 * n, -inf), [1.0, 1.0]])
+        ubx = np.concatenate([hi[0].T.ravel(order="F"), hi[1].T.ravel(order="F"),
+                              np.full(2 * n, inf), [200.0, 200.0]])
+        return lbx, ubx
+
+    def guess(self, start: tuple[float, float, float]) -> np.ndarray:
+        """A hand-made guess: straight on past the slot, a left arc, then straight back in."""
+        n, v = self.n, self.v
+        lengths = v.lengths
+        turn = math.radians(60.0)
+        l_fwd = 40.0 + R_MIN * turn
+        f = [np.array([start[0], start[1], start[2], start[2], 0.0])]
+        h = l_fwd / n
+        for k in range(n):
+            st = f[-1]
+            s = (k + 0.5) * h
+            delta = math.atan(v.tractor_wheelbase_m / R_MIN) if s > 40.0 else 0.0
+            st = np.array([st[0], st[1], st[2], st[3], delta])
+            f.append(st + h * dynamics(st, [1.0, 0.0], lengths))
+        fwd = np.array(f)
+        cusp = fwd[-1]
+        th = self.slot.heading_rad
+        reach = v.trailer_wheelbase_m - v.coupling_offset_m
+        end_xy = self.stop_axle() + reach * self.slot.direction
+        t = np.linspace(0.0, 1.0, n + 1)[:, None]
+        rev = np.column_stack([(1 - t) * cusp[:2] + t * end_xy,
+                               (1 - t[:, 0]) * cusp[2] + t[:, 0] * th,
+                               (1 - t[:, 0]) * cusp[3] + t[:, 0] * th, np.zeros(n + 1)])
+        l_rev = float(np.linalg.norm(cusp[:2] - end_xy)) * 1.2
+        return np.concatenate([fwd.ravel(), rev.ravel(), np.zeros(2 * n), [l_fwd, l_rev]])
+
+    def solve(self, w0: np.ndarray, start: tuple[float, float, float]) -> dict[str, Any]:
+        lbx, ubx = self.bounds(start)
+        t = time.perf_counter()
+        sol = self.solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=self.lbg,
+                          ubg=self.ubg)
+        elapsed = time.perf_counter() - t
+        w = np.asarray(sol["x"]).ravel()
+        n = self.n
+        m = 5 * (n + 1)
+        return {"w": w, "status": self.solver.stats()["return_status"],
+                "iterations": int(self.solver.stats()["iter_count"]), "time_s": elapsed,
+                "forward": w[:m].reshape(n + 1, 5), "reverse": w[m:2 * m].reshape(n + 1, 5),
+                "lengths": (float(w[-2]), float(w[-1]))}
+
+
+def dense_check(res: dict[str, Any], v: VehicleParams, yard: Yard,
+                sub: int = 20) -> dict[str, float]:
+    """Re-integrate each leg densely from its nodes' inputs and certify clearance and hitch."""
+    n = res["forward"].shape[0] - 1
+    w = res["w"]
+    us = (w[10 * (n + 1):10 * (n + 1) + n], w[10 * (n + 1) + n:10 * (n + 1) + 2 * n])
+    least, hitch, defect = math.inf, 0.0, 0.0
+    k_max = 1.0 / R_MIN
+    state = None
+    for leg, key in enumerate(("forward", "reverse")):
+        nodes = res[key]
+        d = 1.0 if leg == 0 else -1.0
+        h = res["lengths"][leg] / (n * sub)
+        st = nodes[0].copy() if state is None else np.r_[state[:4], nodes[0, 4]]
+        traj = [st]
+        for k in range(n):
+            for _ in range(sub):
+                u = [d, us[leg][k]]
+                k1 = dynamics(st, u, v.lengths)
+                k2 = dynamics(st + h / 2 * k1, u, v.lengths)
+                k3 = dynamics(st + h / 2 * k2, u, v.lengths)
+                k4 = dynamics(st + h * k3, u, v.lengths)
+                st = st + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                traj.append(st)
+            defect = max(defect, float(np.max(np.abs(st[:4] - nodes[k + 1, :4]))))
+        arr = np.array(traj)
+        s = np.linspace(0.0, res["lengths"][leg], arr.shape[0])
+        rep = certify_path_clearance(s, arr, k_max, v, yard)
+        least = min(least, rep.min_m)
+        hitch = max(hitch, certify_hitch(s, arr, k_max, v.lengths))
+        state = arr[-1]
+    return {"clearance_m": least, "max_hitch_deg": math.degrees(hitch), "defect_m": defect}
+
+
+def reference(apron_depth_m: float = 36.0, nodes: int = 120,
+              start: tuple[float, float, float] = START) -> dict[str, Any]:
+    """Solve the reference OCP for the dock-alley task (at an apron depth) and check it."""
+    v = VehicleParams()
+    yard = dock_alley_yard(apron_depth_m)
+    ocp = ReferenceOcp(yard, v, SLOT, nodes, apron_depth_m)
+    res = ocp.solve(ocp.guess(start), start)
+    chk = dense_check(res, v, yard)
+    ok = (res["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+          and chk["clearance_m"] >= CLEARANCE - 1e-3 and chk["max_hitch_deg"] <= v.max_hitch_deg)
+    return {**res, **chk, "ok": ok, "length_m": sum(res["lengths"])}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--nodes", type=int, default=120, help="intervals per leg (reference)")
+    ap.add_argument("--repeats", type=int, default=5, help="planner runs (median time)")
+    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--apron-bisect", action="store_true",
+                    help="also bisect the apron depth with the reference (slow)")
+    args = ap.parse_args()
+    ref = reference(nodes=args.nodes)
+    out: dict[str, Any] = {"reference": {
+        "status": ref["status"], "ok": ref["ok"], "length_m": ref["length_m"],
+        "forward_m": ref["lengths"][0], "reverse_m": ref["lengths"][1],
+        "time_s": ref["time_s"], "iterations": ref["iterations"],
+        "clearance_m": ref["clearance_m"], "max_hitch_deg": ref["max_hitch_deg"],
+        "nodes_per_leg": args.nodes}}
+    r = out["reference"]
+    print(f"reference OCP ({args.nodes} intervals/leg): {r['status']}, "
+          f"L = {r['length_m']:.2f} m (forward {r['forward_m']:.2f}, reverse {r['reverse_m']:.2f})"
+          f", {r['time_s']:.2f} s, {r['iterations']} it; dense check: clearance "
+          f"{r['clearance_m']:.3f} m, hitch {r['max_hitch_deg']:.1f}°, ok={r['ok']}")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    _ = (replace, statistics)
+    main()
