@@ -323,3 +323,24 @@ def test_pruned_certificates_equal_the_exact_ones():
     exact = _exact_certificate(s, states, 0.1, yard)
     assert rep.by_obstacle_m == pytest.approx(exact, abs=1e-12)
     assert min(exact.values()) < 0 < max(exact.values())       # contacts and clear ones
+
+
+def test_penetration_depth_matches_a_brute_force_over_directions():
+    # depth = least over all directions n of the projections' overlap along n (the Minkowski
+    # difference's support function); sampled over 7200 directions it must agree
+    rng = np.random.default_rng(12)
+    angles = np.linspace(0.0, 2 * np.pi, 7200, endpoint=False)
+    dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    checked = 0
+    for _ in range(40):
+        state = np.array([*rng.uniform(-2, 2, 2), rng.uniform(-3, 3), 0.0, 0.0])
+        poly = box_polygon(*rng.uniform(-1, 6, 2), rng.uniform(0, 90), *rng.uniform(0.5, 3, 2))
+        d = yard_signed_distances(state[None], PARAMS, _yard(poly))[0, 0, 0]
+        body = tractor_corners(state, PARAMS)[0]
+        pa, pb = body @ dirs.T, poly @ dirs.T
+        overlap = np.minimum(pa.max(0) - pb.min(0), pb.max(0) - pa.min(0))
+        if overlap.min() > 0:
+            # never deeper than a sampled direction allows, and close to its least
+            assert 0.0 <= overlap.min() - (-d) <= 1e-2
+            checked += 1
+    assert checked >= 10
