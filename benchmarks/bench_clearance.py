@@ -29,7 +29,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LinearRing, Polygon
 
-from vehicle.clearance import certify_path_clearance, point_speed_bounds
+from vehicle.clearance import certify_path_clearance, path_moves
 from vehicle.distance import yard_signed_distances
 from vehicle.geometry import tractor_corners, trailer_corners
 from vehicle.kinematics import trailer_heading_slope
@@ -77,8 +77,7 @@ def motion(n: int) -> tuple[np.ndarray, np.ndarray]:
 def exact_certificate(s: np.ndarray, states: np.ndarray, yard: Yard) -> dict[str, float]:
     """Per-obstacle certified bound from unpruned distances (the same bound formula)."""
     c = yard_signed_distances(states, PARAMS, yard)
-    tractor, trailer = point_speed_bounds(KAPPA, PARAMS)
-    move = np.array([tractor, trailer])[:, None, None] * np.abs(np.diff(s))
+    move = path_moves(s, states, KAPPA, PARAMS)[:, None, :]
     bound = np.minimum(np.minimum(c[..., :-1], c[..., 1:]),
                        (c[..., :-1] + c[..., 1:] - move) / 2)
     return dict(zip(yard.names, (float(v) for v in bound.min(axis=(0, 2))), strict=True))

@@ -8,7 +8,8 @@ API (for the planner, tracker and scenarios)::
                            -> ClearanceReport
     certify_hitch(s, states, kappa_bound, lengths, *, heading_error_rad=0.0) -> float  # rad
     certify_trajectory_hitch(states, speeds, dt, params) -> float                     # rad
-    point_speed_bounds(kappa_bound, params) -> (tractor, trailer)   # max |dp/ds| per body
+    point_speed_bounds(kappa_bound, params, hitch_bound=None) -> (tractor, trailer)  # |dp/ds|
+    path_moves(s, states, kappa_bound, params, *, heading_error_rad=0.0) -> (2, N-1)  # m
 
 ``ClearanceReport.min_m`` is a lower bound on the signed distance (``vehicle.distance``) of
 both bodies to every obstacle and to the boundary's outside, everywhere on the motion (not only
@@ -31,6 +32,9 @@ A trailer point at (u, w) from the axle moves with (V − θ1' w, θ1' u) in the
 i.e. M (V, L1 θ1') with M = [[1, −w/L1], [0, u/L1]], so |dq/ds| ≤ S σ_max(M) ≤
 √(1 + a² K²) σ_max(M); again the maximum over the body is at a corner. (The looser form
 |dθ1/ds| ≤ (1 + |a| K)/L1 with |dA/ds| ≤ 1 + |a| K follows from the same identities.)
+Where |ψ| ≤ Ψ ≤ π/2 on the interval (the *Hitch* bound below), also |dθ1/ds| ≤ Ω :=
+(sin Ψ + |a| K)/L1 and |dq/ds| ≤ √((S + Ω |w|)² + (Ω u)²); the smaller bound is used (near
+ψ = 0, e.g. straight into the slot, the trailer then moves hardly faster than the tractor).
 
 *Between samples.* If no point of a body moves farther than Λ |s − s_k|, its signed distance
 c(s) to any obstacle satisfies c(s) ≥ max(c_k − Λ (s − s_k), c_{k+1} − Λ (s_{k+1} − s)), whose
@@ -69,7 +73,8 @@ from vehicle.params import BodyOutline, VehicleParams
 from vehicle.yard import BOUNDARY, Yard
 
 __all__ = ["ClearanceReport", "certify_hitch", "certify_path_clearance",
-           "certify_trajectory_clearance", "certify_trajectory_hitch", "point_speed_bounds"]
+           "certify_trajectory_clearance", "certify_trajectory_hitch", "path_moves",
+           "point_speed_bounds"]
 
 
 @dataclass(frozen=True)
@@ -122,7 +127,8 @@ def _corners(body: BodyOutline) -> tuple[np.ndarray, np.ndarray]:
     return u, np.array([-half, -half, half, half])
 
 
-def point_speed_bounds(kappa_bound: Any, params: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
+def point_speed_bounds(kappa_bound: Any, params: VehicleParams,
+                       hitch_bound: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """Largest |dp/ds| of any tractor and any trailer point for |κ| ≤ ``kappa_bound``.
 
     Parameters
@@ -131,6 +137,9 @@ def point_speed_bounds(kappa_bound: Any, params: VehicleParams) -> tuple[np.ndar
         Curvature bound(s) K >= 0 (1/m), scalar or array.
     params
         Vehicle (lengths and body outlines).
+    hitch_bound
+        Optional bound(s) on |ψ| over the same stretch (rad), shaped like ``kappa_bound``:
+        with it the trailer's turn rate is bounded by (sin |ψ| + |a| K) / L1 as well.
 
     Returns
     -------
@@ -145,7 +154,13 @@ def point_speed_bounds(kappa_bound: Any, params: VehicleParams) -> tuple[np.ndar
     trace = 1 + (u1**2 + w1**2) / L1**2
     det = u1 / L1
     sigma = np.sqrt((trace + np.sqrt(np.maximum(trace**2 - 4 * det**2, 0.0))) / 2).max()
-    trailer = np.sqrt(1 + (a * k[..., 0]) ** 2) * sigma
+    speed = np.sqrt(1 + (a * k) ** 2)                 # |dk/ds|, which bounds |dA/ds| too
+    trailer = speed[..., 0] * sigma
+    if hitch_bound is not None:
+        psi = np.minimum(np.abs(np.asarray(hitch_bound, dtype=float)), math.pi / 2)[..., None]
+        turn = (np.sin(psi) + abs(a) * k) / L1       # |dθ1/ds| with |ψ| bounded
+        refined = np.sqrt((speed + turn * np.abs(w1)) ** 2 + (turn * u1) ** 2).max(axis=-1)
+        trailer = np.minimum(trailer, refined)
     return tractor, trailer
 
 
@@ -220,9 +235,25 @@ def _report(sd: np.ndarray, moves: np.ndarray, margin: np.ndarray, at: np.ndarra
         nearest=_nearest(states[k], BODIES[b], names[o], params, yard))
 
 
-def _moves(kappa: np.ndarray, ds: np.ndarray, params: VehicleParams) -> np.ndarray:
-    tractor, trailer = point_speed_bounds(kappa, params)
+def _moves(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, params: VehicleParams,
+           error: float) -> np.ndarray:
+    """(2, N-1): how far any tractor / trailer point can move on each interval."""
+    psi = _hitch_intervals(states, kappa, ds, params.lengths, error)
+    tractor, trailer = point_speed_bounds(kappa, params, psi)
     return np.stack([tractor * ds, trailer * ds])
+
+
+def path_moves(s: Any, states: Any, kappa_bound: Any, params: VehicleParams, *,
+               heading_error_rad: float = 0.0) -> np.ndarray:
+    """(2, N-1): how far any tractor / trailer point can move between consecutive samples.
+
+    The between-sample displacement bound of :func:`certify_path_clearance` (arguments as
+    there), for callers that combine it with their own distances.
+    """
+    st = _states(states)
+    arc = _arc(s, st.shape[0])
+    kappa = _per_interval("kappa_bound", kappa_bound, st.shape[0] - 1)
+    return _moves(st, kappa, np.abs(np.diff(arc)), params, heading_error_rad)
 
 
 def _distances(states: np.ndarray, moves: np.ndarray, params: VehicleParams,
@@ -265,7 +296,7 @@ def certify_path_clearance(s: Any, states: Any, kappa_bound: Any, params: Vehicl
     if not (math.isfinite(heading_error_rad) and heading_error_rad >= 0):
         raise ValueError(f"heading_error_rad must be a finite number >= 0, got "
                          f"{heading_error_rad!r}")
-    moves = _moves(kappa, np.abs(np.diff(arc)), params)
+    moves = _moves(st, kappa, np.abs(np.diff(arc)), params, heading_error_rad)
     margin = np.array([0.0, heading_error_rad * _kingpin_reach(params)])
     sd = _distances(st, moves, params, yard)
     return _report(sd, moves, margin, arc, st, params, yard)
@@ -311,21 +342,27 @@ def certify_trajectory_clearance(states: Any, speeds: Any, dt: Any, params: Vehi
     """
     st = _states(states)
     ds, kappa = _trajectory_intervals(st, speeds, dt, params)
-    moves = _moves(kappa, ds, params)
+    moves = _moves(st, kappa, ds, params, 0.0)
     times = np.concatenate([[0.0], np.cumsum(_per_interval("dt", dt, st.shape[0] - 1))])
     sd = _distances(st, moves, params, yard)
     return _report(sd, moves, np.zeros(2), times, st, params, yard)
 
 
-def _hitch_bound(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, lengths: Any,
-                 error: float) -> float:
+def _hitch_intervals(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, lengths: Any,
+                     error: float) -> np.ndarray:
+    """(N-1,) bound on |ψ| over each interval (module docstring, *Hitch*)."""
     _, a, L1 = (float(v) for v in np.asarray(lengths, dtype=float).reshape(-1))
     psi = np.abs(states[:, 2] - states[:, 3]) + error
-    if psi.size == 1:
-        return float(psi[0])
     rate = kappa + np.sqrt(1 + (a * kappa) ** 2) / L1
     mid = (psi[:-1] + psi[1:] + rate * ds) / 2
-    return float(np.max(np.maximum(np.maximum(psi[:-1], psi[1:]), mid)))
+    return np.maximum(np.maximum(psi[:-1], psi[1:]), mid)
+
+
+def _hitch_bound(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, lengths: Any,
+                 error: float) -> float:
+    if states.shape[0] == 1:
+        return float(abs(states[0, 2] - states[0, 3]) + error)
+    return float(np.max(_hitch_intervals(states, kappa, ds, lengths, error)))
 
 
 def certify_hitch(s: Any, states: Any, kappa_bound: Any, lengths: Any, *,

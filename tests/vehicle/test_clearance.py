@@ -13,6 +13,7 @@ from vehicle.clearance import (
     certify_path_clearance,
     certify_trajectory_clearance,
     certify_trajectory_hitch,
+    path_moves,
     point_speed_bounds,
 )
 from vehicle.distance import (
@@ -128,10 +129,14 @@ def test_point_speed_bounds_dominate_finite_differences():
         x[4] = math.atan(kappa * PARAMS.tractor_wheelbase_m)
         h = 1e-4
         nxt = rk4_step(x, [speed, 0.0], PARAMS.lengths, h)
-        tractor, trailer = point_speed_bounds(kmax, PARAMS)
-        for corners, bound in ((tractor_corners, tractor), (trailer_corners, trailer)):
-            v = np.linalg.norm(corners(nxt, PARAMS) - corners(x, PARAMS), axis=-1) / h
-            assert v.max() <= float(bound) * (1 + 1e-6)
+        psi = abs(x[2] - x[3]) + 1e-3
+        for hitch in (None, psi):
+            tractor, trailer = point_speed_bounds(kmax, PARAMS, hitch)
+            for corners, bound in ((tractor_corners, tractor), (trailer_corners, trailer)):
+                v = np.linalg.norm(corners(nxt, PARAMS) - corners(x, PARAMS), axis=-1) / h
+                assert v.max() <= float(bound) * (1 + 1e-6)
+    # the hitch bound helps where the trailer is straight
+    assert point_speed_bounds(kmax, PARAMS, 0.0)[1] < 0.9 * point_speed_bounds(kmax, PARAMS)[1]
 
 
 def _grazing_motion(obstacle_gap=0.05):
@@ -228,7 +233,8 @@ def test_leaving_the_boundary_is_contact():
     inside = certify_path_clearance(s[:21], states[:21], 0.0, PARAMS, yard)
     assert not inside.contact
     # sampled side gaps 3.75 (tractor) and 3.725 (trailer), front 4.8, less half a step's move
-    tractor, trailer = point_speed_bounds(0.0, PARAMS)
+    # (|ψ| <= Δs / (2 L1) between samples bounds the trailer's turn rate)
+    tractor, trailer = point_speed_bounds(0.0, PARAMS, 0.5 / PARAMS.trailer_wheelbase_m)
     assert inside.min_m == pytest.approx(min(3.75 - tractor / 2, 4.8 - tractor / 2,
                                              3.725 - trailer / 2), abs=1e-9)
 
@@ -305,8 +311,7 @@ def test_a_small_obstacle_deep_inside_a_body_has_its_full_depth_even_when_pruned
 def _exact_certificate(s, states, kappa, yard):
     """The certified bound per obstacle from exact distances everywhere (no pruning)."""
     c = yard_signed_distances(states, PARAMS, yard)
-    tractor, trailer = point_speed_bounds(kappa, PARAMS)
-    move = np.array([tractor, trailer])[:, None, None] * np.abs(np.diff(s))
+    move = path_moves(s, states, kappa, PARAMS)[:, None, :]
     mid = (c[..., :-1] + c[..., 1:] - move) / 2
     bound = np.minimum(np.minimum(c[..., :-1], c[..., 1:]), mid)
     return dict(zip(yard.names, bound.min(axis=(0, 2)), strict=True))
