@@ -38,6 +38,7 @@ move gets exactly the per-obstacle bounds it would get from exact values everywh
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from typing import Any
 
@@ -60,22 +61,36 @@ _STRIDE = 8
 """With a travel bound, the samples computed first: every this many (and the last)."""
 
 
+def _edges(piece: Polygon) -> set[tuple[tuple[float, float], tuple[float, float]]]:
+    pts = [(round(x, 9), round(y, 9)) for x, y in piece.exterior.coords]
+    return {(p, q) if p <= q else (q, p) for p, q in itertools.pairwise(pts)}
+
+
+def _convex_union(a: Polygon, b: Polygon) -> Polygon | None:
+    union = a.union(b)
+    if union.geom_type == "Polygon" and union.convex_hull.area - union.area <= 1e-9 * union.area:
+        return union.simplify(0.0)
+    return None
+
+
 def _merge_convex(pieces: list[Polygon]) -> list[Polygon]:
-    """Greedily merge edge-sharing pieces whose union is still convex (fewer, fatter pieces)."""
-    merged = True
-    while merged:
-        merged = False
-        for i in range(len(pieces)):
-            for j in range(i + 1, len(pieces)):
-                union = pieces[i].union(pieces[j])
-                if (union.geom_type == "Polygon" and pieces[i].intersection(pieces[j]).length > 0
-                        and union.convex_hull.area - union.area <= 1e-9 * union.area):
-                    pieces[i] = union.simplify(0.0)
-                    del pieces[j]
-                    merged = True
-                    break
-            if merged:
+    """Greedily merge pieces that share an edge while their union stays convex (fewer,
+    fatter pieces: cheaper distances, and depths that mean more)."""
+    pieces = list(pieces)
+    edges = [_edges(p) for p in pieces]
+    i = 0
+    while i < len(pieces):
+        for j in range(len(pieces)):
+            if j == i or not edges[i] & edges[j]:
+                continue
+            union = _convex_union(pieces[i], pieces[j])
+            if union is not None:
+                pieces[i], edges[i] = union, _edges(union)
+                del pieces[j], edges[j]
+                i = min(i, j)
                 break
+        else:
+            i += 1
     return pieces
 
 
