@@ -19,6 +19,7 @@ from vehicle.clearance import (
 from vehicle.distance import (
     BODIES,
     body_rectangles,
+    outside_pieces,
     rectangle_signed_distance,
     yard_signed_distances,
 )
@@ -349,3 +350,19 @@ def test_penetration_depth_matches_a_brute_force_over_directions():
             assert 0.0 <= overlap.min() - (-d) <= 1e-2
             checked += 1
     assert checked >= 10
+
+
+def test_the_outside_pieces_tile_the_box_around_a_wavy_boundary():
+    a = np.linspace(0, 2 * np.pi, 80, endpoint=False)
+    r = 50 + 10 * np.sin(5 * a)
+    ring = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+    pieces = [Polygon(p) for p in outside_pieces(ring)]
+    assert all(p.is_valid and p.exterior.is_ccw for p in pieces)
+    assert all(p.convex_hull.area - p.area <= 1e-9 * p.area for p in pieces)
+    union = shapely.union_all(pieces)
+    margin = 2 * float(np.max(np.ptp(ring, axis=0))) + 100
+    lo, hi = ring.min(axis=0) - margin, ring.max(axis=0) + margin
+    box_area = float(np.prod(hi - lo))
+    assert sum(p.area for p in pieces) == pytest.approx(box_area - Polygon(ring).area, rel=1e-9)
+    assert union.area == pytest.approx(box_area - Polygon(ring).area, rel=1e-9)
+    assert len(pieces) < 80                                   # merged, not one per triangle
