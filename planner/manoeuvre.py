@@ -45,6 +45,10 @@ class ManoeuvreCertificate:
     """Certified min clearance per obstacle name (and ``"boundary"``)."""
     worst_leg: int
     """Index of the leg where the clearance is least (-1: empty yard)."""
+    worst_s_m: float = math.nan
+    """Arc length along that leg of the least clearance (m)."""
+    worst_obstacle: str = ""
+    """Name of the obstacle nearest there."""
 
     def shortfalls(self, task: PlanTask) -> dict[str, float]:
         """Named violations: ``hitch`` (rad over the limit), ``clearance`` (m short)."""
@@ -78,18 +82,20 @@ def certify_legs(traces: list[LegTrace], task: PlanTask) -> ManoeuvreCertificate
     yard = task.yard
     if yard is None or yard.is_empty:
         return ManoeuvreCertificate(hitch, math.inf, {}, -1)
-    by: dict[str, float] = {name: math.inf for name in yard.names}
-    least, worst = math.inf, -1
-    for i, tr in enumerate(traces):
-        from vehicle.clearance import certify_path_clearance
+    from vehicle.clearance import certify_path_clearance
 
+    by: dict[str, float] = {name: math.inf for name in yard.names}
+    least, worst, at, name_at = math.inf, -1, math.nan, ""
+    for i, tr in enumerate(traces):
         rep = certify_path_clearance(tr.s, tr.states, tr.kappa_bound, params, yard,
                                      heading_error_rad=tr.heading_error_rad)
         for name, v in rep.by_obstacle_m.items():
             by[name] = min(by[name], float(v))
         if rep.min_m < least:
             least, worst = float(rep.min_m), i
-    return ManoeuvreCertificate(hitch, least, by, worst)
+            at = float(rep.at) if rep.at is not None else math.nan
+            name_at = rep.obstacle or ""
+    return ManoeuvreCertificate(hitch, least, by, worst, at, name_at)
 
 
 def _certify_hitch(tr: LegTrace, lengths: np.ndarray) -> float:
@@ -140,7 +146,10 @@ def _shortfall_reason(cert: ManoeuvreCertificate, task: PlanTask) -> str:
     if "clearance" in cert.failed(task):
         assert task.yard is not None
         names = ", ".join(cert.blocking(task)) or "?"
-        parts.append(f"blocked by {names}: the best certified clearance reached is "
+        where = ("the reverse leg" if cert.worst_leg > 0 else "the forward leg")
+        parts.append(f"blocked by {names} (least clearance on {where}, at s = "
+                     f"{cert.worst_s_m:.1f} m, next to {cert.worst_obstacle}): the best "
+                     f"certified clearance reached is "
                      f"{cert.clearance_m:.3f} m < the required {task.yard.clearance_m:g} m")
     return "No certified manoeuvre: " + "; ".join(parts) + "."
 

@@ -1,17 +1,301 @@
-"""Planning in a yard: the collision-constrained OCP, its certificate and the tightening loop."""
+"""Planning in a yard: the collision-constrained OCP, its certificate and the tightening loop.
+
+Called by :func:`planner.manoeuvre.plan_manoeuvre` when the open-plane manoeuvre does not keep
+the yard's clearance. The forward curve is re-planned by :mod:`planner.yard_ocp` in a frame
+with the start at the origin, seeded from the open-plane curve (its nodes, hitch and a
+separating line per node × body × obstacle from the nearest points), with the obstacles the
+open-plane motion comes within :data:`PRUNE_M` of (boundary edges as segments). The OCP keeps
+``clearance_m + margin``; the margin covers the motion between OCP nodes, the quintic fit and
+the certificate's own between-sample allowance. The chain is then certified exactly like the
+open-plane one (radius, sharpness, joints, ends) and its legs for hitch and clearance against
+*every* obstacle; a shortfall raises the margin by it (and adds any obstacle that was not
+constrained) and re-solves warm. If the direct solve fails, a homotopy on the required
+distance starts from one the seed already meets.
+"""
 
 from __future__ import annotations
 
-from planner.legs import LegTrace
-from planner.manoeuvre import ManoeuvreCertificate, _with_legs
-from planner.plan import PlanResult
-from planner.settings import PlanSettings, PlanTask
+import math
+from dataclasses import dataclass, replace
 
-__all__ = ["plan_in_yard"]
+import numpy as np
+import shapely
+
+from planner.curves import PiecewiseBezier
+from planner.legs import LegTrace, arc_parameters
+from planner.manoeuvre import ManoeuvreCertificate, _traces, _with_legs, certify_legs
+from planner.plan import PlanResult, _succeed, _verify
+from planner.settings import PlanSettings, PlanTask
+from planner.smooth_ocp import OCP_INTERVALS, quintic_chain
+from planner.yard_ocp import YardOcp, YardSolution, bucket, get_yard_ocp
+from vehicle.params import VehicleParams
+from vehicle.yard import BOUNDARY, Yard
+
+__all__ = ["MARGIN_M", "PRUNE_M", "plan_in_yard"]
+
+HOMOTOPY_STEP_M = 0.75
+PRUNE_M = 3.0
+"""Obstacles farther than this beyond the clearance from the open-plane motion get no
+constraints (they are still certified)."""
+MARGIN_M = 0.1
+"""First margin over the clearance that the OCP keeps (m)."""
+_ROUNDS = 4
+_MAX_ITER = 200
+_Z_MARGIN = 2e-4
+_U_MARGIN = 1e-3
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """One constrained obstacle: name and vertices (local frame)."""
+
+    name: str
+    vertices: np.ndarray
+
+
+def _pieces(yard: Yard, offset: np.ndarray) -> list[_Piece]:
+    """Every obstacle and every boundary edge (a segment), moved into the local frame."""
+    out = [_Piece(o.name, np.asarray(o.polygon, dtype=float) - offset) for o in yard.obstacles]
+    if yard.boundary is not None:
+        b = np.asarray(yard.boundary, dtype=float) - offset
+        for i in range(b.shape[0]):
+            out.append(_Piece(BOUNDARY, np.array([b[i], b[(i + 1) % b.shape[0]]])))
+    return out
+
+
+def _body_corners(states: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
+    """Corners ``(N, 2 bodies, 4, 2)`` of the tractor and trailer at states (x, y, θ0, θ1, ·)."""
+    x, y, th0, th1 = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
+    a, l1 = vehicle.coupling_offset_m, vehicle.trailer_wheelbase_m
+    ax = x + a * np.cos(th0) - l1 * np.cos(th1)
+    ay = y + a * np.sin(th0) - l1 * np.sin(th1)
+    out = np.empty((states.shape[0], 2, 4, 2))
+    for b, (cx, cy, th, body) in enumerate(((x, y, th0, vehicle.tractor),
+                                            (ax, ay, th1, vehicle.trailer))):
+        c, s = np.cos(th), np.sin(th)
+        half = body.width_m / 2
+        for i, (lon, lat) in enumerate(((-body.rear_overhang_m, -half), (body.front_m, -half),
+                                        (body.front_m, half), (-body.rear_overhang_m, half))):
+            out[:, b, i, 0] = cx + lon * c - lat * s
+            out[:, b, i, 1] = cy + lon * s + lat * c
+    return out
+
+
+def _near(pieces: list[_Piece], corners: np.ndarray, within: float) -> list[int]:
+    """Indices of the pieces within ``within`` of any sampled body (shapely distances)."""
+    polys = shapely.polygons(corners.reshape(-1, 4, 2))
+    hull = shapely.union_all(polys)
+    keep = []
+    for i, pc in enumerate(pieces):
+        geom = (shapely.linestrings(pc.vertices) if pc.vertices.shape[0] == 2
+                else shapely.polygons(pc.vertices))
+        if shapely.distance(hull, geom) <= within:
+            keep.append(i)
+    return keep
+
+
+def _padded(pieces: list[_Piece], chosen: list[int], k_obs: int, n_v: int,
+            far: np.ndarray) -> np.ndarray:
+    """``(K, V, 2)``: the chosen pieces (last vertex repeated), then far-away dummy triangles."""
+    out = np.empty((k_obs, n_v, 2))
+    for j in range(k_obs):
+        if j < len(chosen):
+            v = pieces[chosen[j]].vertices
+            out[j, :v.shape[0]] = v
+            out[j, v.shape[0]:] = v[-1]
+        else:
+            tri = far + np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) + 3.0 * j
+            out[j, :3] = tri
+            out[j, 3:] = tri[-1]
+    return out
+
+
+def _outward_normals(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit outward edge normals (..., m, 2) of CCW polygons and a mask of real edges."""
+    edge = np.roll(poly, -1, axis=-2) - poly
+    normal = np.stack([edge[..., 1], -edge[..., 0]], axis=-1)
+    norm = np.linalg.norm(normal, axis=-1, keepdims=True)
+    return normal / np.maximum(norm, 1e-12), norm[..., 0] > 1e-9
+
+
+def _init_lines(corners: np.ndarray, polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Separating lines ``(N, 2, K, 2)`` (φ, β) at the seed and their separations ``(N, 2, K)``.
+
+    The line is the best separating-axis candidate (the obstacle's outward edge normals and
+    the body's inward ones): exact when the pair overlaps (its separation is then minus the
+    penetration depth), a lower bound on the distance otherwise. β sits on the obstacle's
+    support, so a required distance <= the separation is met at the seed.
+    """
+    obs_n, obs_ok = _outward_normals(polys)  # (K, V, 2)
+    segs = (np.abs(np.roll(polys, -1, axis=1) - polys).sum(axis=-1) > 1e-9).sum(axis=1) <= 2
+    # a segment's two sides: both normals are candidates
+    obs_n = np.concatenate([obs_n, -obs_n], axis=1)
+    obs_ok = np.concatenate([obs_ok, obs_ok & segs[:, None]], axis=1)
+    body_n, _ = _outward_normals(corners)  # (N, 2, 4, 2)
+    cand = np.concatenate([np.broadcast_to(obs_n[None, None], (*corners.shape[:2], *obs_n.shape)),
+                           np.broadcast_to(-body_n[:, :, None], (*corners.shape[:2],
+                                                                polys.shape[0], 4, 2))],
+                          axis=3)  # (N, 2, K, C, 2)
+    ok = np.concatenate([np.broadcast_to(obs_ok[None, None], (*corners.shape[:2], *obs_ok.shape)),
+                         np.ones((*corners.shape[:2], polys.shape[0], 4), bool)], axis=3)
+    body_min = np.einsum("nbkcd,nbid->nbkci", cand, corners).min(axis=-1)
+    obs_max = np.einsum("nbkcd,kvd->nbkcv", cand, polys).max(axis=-1)
+    sep = np.where(ok, body_min - obs_max, -np.inf)
+    best = np.argmax(sep, axis=-1)
+    n = np.take_along_axis(cand, best[..., None, None], axis=3)[..., 0, :]
+    beta = np.take_along_axis(obs_max, best[..., None], axis=3)[..., 0]
+    gap = np.take_along_axis(sep, best[..., None], axis=3)[..., 0]
+    phi = np.arctan2(n[..., 1], n[..., 0])
+    return np.stack([phi, beta + 0.5 * np.maximum(gap, 0.0)], axis=-1), gap
+
+
+def _seed_nodes(curve: PiecewiseBezier, trace: LegTrace, n: int, r_min: float
+                ) -> tuple[np.ndarray, np.ndarray, float]:
+    """OCP nodes (x, y, θ, z, ψ) and input from a curve (local frame) and its trailer trace."""
+    total_curve = float(arc_parameters(curve, np.zeros(1))[1])
+    s = np.linspace(0.0, total_curve, n + 1)
+    u, _ = arc_parameters(curve, s)
+    pts = curve.point(u)
+    d1, d2 = curve.derivative(u, 1), curve.derivative(u, 2)
+    th = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
+    kap = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.einsum("ij,ij->i", d1, d1) ** 1.5
+    psi = np.interp(s, trace.s, trace.states[:, 2] - trace.states[:, 3])
+    nodes = np.column_stack([pts, th, kap * r_min, psi])
+    return nodes, np.diff(nodes[:, 3]), total_curve
+
+
+def _controllable(cert: ManoeuvreCertificate, curve_length: float) -> bool:
+    """Whether the least clearance lies on the part the OCP shapes (the curve to the goal)."""
+    return cert.worst_leg == 0 and not cert.worst_s_m > curve_length
+
+
+def _seed(ocp: YardOcp, nodes: np.ndarray, u: np.ndarray, total: float, polys: np.ndarray,
+          vehicle: VehicleParams, used: int) -> tuple[np.ndarray, float]:
+    """Decision vector from nodes (x, y, θ, z, ψ) with fresh separating lines, and the
+    seed's least separation over the used obstacles."""
+    st = np.column_stack([nodes[:, :3], nodes[:, 2] - nodes[:, 4], np.zeros(nodes.shape[0])])
+    corners = _body_corners(st[1:], vehicle)
+    lines, gap = _init_lines(corners, polys)
+    return ocp.pack(nodes, u, total, lines), float(gap[:, :, :used].min())
 
 
 def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
                  traces: list[LegTrace], cert: ManoeuvreCertificate, t0: float) -> PlanResult:
-    """Re-plan the forward curve around the yard's obstacles (the open-plane plan is short)."""
-    del settings
-    return _with_legs(open_plane, traces, cert, task, t0)
+    """Re-plan the forward curve around the yard (module docstring); never raises."""
+    assert task.yard is not None and task.vehicle is not None and open_plane.curve is not None
+    vehicle, yard = task.vehicle, task.yard
+    if not _controllable(cert, open_plane.length_m):
+        return _with_legs(open_plane, traces, cert, task, t0)
+    offset = np.array(task.start_xy)
+    local = replace(task, start_xy=(0.0, 0.0), yard=None, slot=None, vehicle=None,
+                    goal_xy=(task.goal_xy[0] - offset[0], task.goal_xy[1] - offset[1]))
+    sigma = settings.sharpness_per_m2
+    r_min = task.min_radius_m
+    lower = open_plane.lower_bound_length_m
+    pieces = _pieces(yard, offset)
+    seed_corners = _body_corners(traces[0].states - np.r_[offset, 0, 0, 0], vehicle)
+    chosen = _near(pieces, seed_corners[::4], yard.clearance_m + PRUNE_M)
+    if not chosen:
+        return _with_legs(open_plane, traces, cert, task, t0)
+    n = OCP_INTERVALS
+    nodes, du, total = _seed_nodes(open_plane.curve.to_bezier().translated(-offset), traces[0],
+                                   n, r_min)
+    u = np.clip(du / (total / n) / (sigma * r_min), -1.0, 1.0)
+    thg = float(nodes[-1, 2]) - math.remainder(float(nodes[-1, 2]) - task.goal_heading_rad,
+                                               2 * math.pi)
+    far = seed_corners.reshape(-1, 2).max(axis=0) + 100.0
+    margin, z_max, u_max = MARGIN_M, 1.0 - _Z_MARGIN, 1.0 - _U_MARGIN
+    best = (cert, open_plane, traces)
+    iterations = open_plane.iterations
+    ocp: YardOcp | None = None
+    w = np.zeros(0)
+    gap = -math.inf
+    for _ in range(_ROUNDS):
+        n_v = max(3, bucket(max(pieces[i].vertices.shape[0] for i in chosen), (4, 6, 8, 12, 16)))
+        new = get_yard_ocp(n, bucket(len(chosen)), n_v, min(settings.max_iter, _MAX_ITER),
+                           settings.solver_options)
+        polys = _padded(pieces, chosen, new.obstacles, n_v, far)
+        if new is not ocp:  # first round, or more obstacles: fresh lines from the nodes
+            if ocp is not None:
+                nodes, u, total, _ = ocp.unpack(w)
+            w, gap = _seed(new, nodes, u, total, polys, vehicle, len(chosen))
+        ocp = new
+        req = yard.clearance_m + margin
+        sol, it = _solve(ocp, w, local, settings, sigma, thg, vehicle, req, polys, z_max, u_max,
+                         lower, gap)
+        iterations += it
+        if not sol.ocp.solver_success:
+            break
+        w, gap = sol.ocp.x, req
+        outcome = _certify(sol, local, task, settings, sigma, lower, offset, iterations, t0,
+                           open_plane.dubins_word)
+        if outcome is None:
+            break
+        res, tr, c = outcome
+        if c.clearance_m > best[0].clearance_m:
+            best = (c, res, tr)
+        if res.success and not c.failed(task):
+            return _with_legs(res, tr, c, task, t0)
+        if "clearance" in c.failed(task):
+            if not _controllable(c, res.length_m):
+                break
+            margin += (yard.clearance_m - c.clearance_m) + 0.01
+            names = set(c.blocking(task))
+            chosen += [i for i, pc in enumerate(pieces) if pc.name in names and i not in chosen]
+        if not res.success:  # radius or sharpness: more room for the quintic fit
+            z_max *= 1.0 - 10 * _Z_MARGIN
+            u_max *= 1.0 - 10 * _U_MARGIN
+    c, res, tr = best
+    return _with_legs(replace(res, iterations=iterations), tr, c, task, t0)
+
+
+def _solve(ocp: YardOcp, w: np.ndarray, local: PlanTask, settings: PlanSettings, sigma: float,
+           thg: float, vehicle: VehicleParams, req: float, polys: np.ndarray, z_max: float,
+           u_max: float, lower: float, seed_gap: float) -> tuple[YardSolution, int]:
+    """Solve for ``req``; when the seed is closer than that, first for distances it meets.
+
+    The homotopy starts at the seed's own least separation (negative: the penetration
+    depth), where the seed is feasible, and steps to ``req``.
+    """
+    hitch = vehicle.max_hitch_rad
+
+    def run(w0: np.ndarray, r: float) -> YardSolution:
+        p = ocp.parameters(local, settings.weights, sigma, thg, vehicle, r, polys)
+        return ocp.solve(w0, local, p, hitch, z_max, u_max, lower * (1 - 1e-6))
+
+    start = seed_gap - 0.05
+    count = max(1, math.ceil((req - start) / HOMOTOPY_STEP_M))
+    steps = ([req] if req - seed_gap <= HOMOTOPY_STEP_M
+             else list(np.linspace(start, req, count + 1)))
+    its = 0
+    wk = w
+    for r in steps:
+        sol = run(wk, r)
+        its += sol.ocp.iterations
+        if not sol.ocp.solver_success:
+            break
+        wk = sol.ocp.x
+    if not sol.ocp.solver_success and len(steps) > 1:  # the continuation lost its way: direct
+        direct = run(w, req)
+        its += direct.ocp.iterations
+        if direct.ocp.solver_success:
+            return direct, its
+    return sol, its
+
+
+def _certify(sol: YardSolution, local: PlanTask, task: PlanTask, settings: PlanSettings,
+             sigma: float, lower: float, offset: np.ndarray, iterations: int, t0: float,
+             word: str) -> tuple[PlanResult, list[LegTrace], ManoeuvreCertificate] | None:
+    """Chain, path checks and leg certificates of one yard solution (global frame)."""
+    ocp_sol = sol.ocp
+    curve = quintic_chain(ocp_sol, local, sigma).translated(offset)
+    check = _verify(curve, task, "g2", sigma, lower)
+    res = _succeed(task, settings, ocp_sol.return_status, curve, check, lower, iterations,
+                   word, t0)
+    if check.failed:
+        res = replace(res, success=False, status="verification_failed")
+    try:
+        tr = _traces(res, task)
+    except ValueError:
+        return None
+    return res, tr, certify_legs(tr, task)
