@@ -82,3 +82,14 @@ def test_least_clearance_finds_the_body_obstacle_and_point_pair() -> None:
     assert least.body_point[0] == pytest.approx(6.2)
     assert least.obstacle_point[0] == pytest.approx(6.7)
     assert least_clearance(states, params, None) is None
+
+
+def test_plan_paper_yard_writes_legs_and_the_yard_figure(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    plan_json = tmp_path / "plan.json"
+    assert main(["plan", "paper-yard", "--out", str(tmp_path), "--json", str(plan_json)]) == 0
+    out = capsys.readouterr().out
+    assert "legs: forward" in out and "certified clearance" in out
+    plan = json.loads(plan_json.read_text())
+    assert plan["clearance_m"] >= 0.3 and set(plan["clearance_by_obstacle_m"]) == NAMES
+    assert (tmp_path / "plan_path.png").stat().st_size > 10_000
