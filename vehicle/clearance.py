@@ -54,7 +54,8 @@ the largest between-sample move, which gives exactly the bounds that exact dista
 every sample would give.
 
 *Hitch.* dψ/ds = d κ − dθ1/ds, so |dψ/ds| ≤ K + √(1 + a² K²) / L1 and the same interval
-argument bounds max |ψ| by (|ψ_k| + |ψ_{k+1}| + Λ_ψ Δs) / 2.
+argument bounds max |ψ| by (|ψ_k| + |ψ_{k+1}| + Λ_ψ Δs) / 2 =: Ψ. With |ψ| ≤ Ψ on the
+interval, |dψ/ds| ≤ K + (sin min(Ψ, π/2) + |a| K) / L1, which gives a second, smaller Ψ.
 """
 
 from __future__ import annotations
@@ -353,9 +354,14 @@ def _hitch_intervals(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, leng
     """(N-1,) bound on |ψ| over each interval (module docstring, *Hitch*)."""
     _, a, L1 = (float(v) for v in np.asarray(lengths, dtype=float).reshape(-1))
     psi = np.abs(states[:, 2] - states[:, 3]) + error
+    ends = np.maximum(psi[:-1], psi[1:])
+    bound = np.full_like(ends, np.inf)
     rate = kappa + np.sqrt(1 + (a * kappa) ** 2) / L1
-    mid = (psi[:-1] + psi[1:] + rate * ds) / 2
-    return np.maximum(np.maximum(psi[:-1], psi[1:]), mid)
+    for _ in range(2):
+        bound = np.minimum(bound, np.maximum(ends, (psi[:-1] + psi[1:] + rate * ds) / 2))
+        # with |ψ| <= bound on the interval, |dθ1/ds| <= (sin bound + |a| K) / L1
+        rate = kappa + (np.sin(np.minimum(bound, math.pi / 2)) + abs(a) * kappa) / L1
+    return bound
 
 
 def _hitch_bound(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, lengths: Any,

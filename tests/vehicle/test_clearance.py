@@ -234,8 +234,11 @@ def test_leaving_the_boundary_is_contact():
     inside = certify_path_clearance(s[:21], states[:21], 0.0, PARAMS, yard)
     assert not inside.contact
     # sampled side gaps 3.75 (tractor) and 3.725 (trailer), front 4.8, less half a step's move
-    # (|ψ| <= Δs / (2 L1) between samples bounds the trailer's turn rate)
-    tractor, trailer = point_speed_bounds(0.0, PARAMS, 0.5 / PARAMS.trailer_wheelbase_m)
+    # ψ = 0 at the samples: |ψ| <= Δs / (2 L1) between them, then, with that in the turn
+    # rate, |ψ| <= sin(Δs / (2 L1)) Δs / (2 L1); it bounds the trailer's turn rate
+    first = 0.5 / PARAMS.trailer_wheelbase_m
+    tractor, trailer = point_speed_bounds(0.0, PARAMS, math.sin(first) * 0.5 /
+                                          PARAMS.trailer_wheelbase_m)
     assert inside.min_m == pytest.approx(min(3.75 - tractor / 2, 4.8 - tractor / 2,
                                              3.725 - trailer / 2), abs=1e-9)
 
@@ -366,3 +369,16 @@ def test_the_outside_pieces_tile_the_box_around_a_wavy_boundary():
     assert sum(p.area for p in pieces) == pytest.approx(box_area - Polygon(ring).area, rel=1e-9)
     assert union.area == pytest.approx(box_area - Polygon(ring).area, rel=1e-9)
     assert len(pieces) < 80                                   # merged, not one per triangle
+
+
+def test_the_hitch_bound_is_tighter_than_the_plain_rate_but_not_below_the_truth():
+    s, states = integrate_path((0.0, 0.0, 0.0, 0.0), 60.0, 6001, lambda v: 0.06, PARAMS)
+    coarse = slice(None, None, 50)                    # Δs = 0.5 m
+    bound = certify_hitch(s[coarse], states[coarse], 0.06, PARAMS.lengths)
+    psi = np.abs(states[:, 2] - states[:, 3])
+    a, l1 = PARAMS.coupling_offset_m, PARAMS.trailer_wheelbase_m
+    plain = 0.06 + math.sqrt(1 + (a * 0.06) ** 2) / l1
+    sampled = psi[coarse]
+    crude = np.max(np.maximum(np.maximum(sampled[:-1], sampled[1:]),
+                              (sampled[:-1] + sampled[1:] + plain * 0.5) / 2))
+    assert psi.max() <= bound < crude
