@@ -353,7 +353,8 @@ def _hitch_intervals(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, leng
                      error: float) -> np.ndarray:
     """(N-1,) bound on |ψ| over each interval (module docstring, *Hitch*)."""
     _, a, L1 = (float(v) for v in np.asarray(lengths, dtype=float).reshape(-1))
-    psi = np.abs(states[:, 2] - states[:, 3]) + error
+    # the hitch angle itself, whatever multiple of 2π the two headings were unwrapped by
+    psi = np.abs((states[:, 2] - states[:, 3] + math.pi) % (2 * math.pi) - math.pi) + error
     ends = np.maximum(psi[:-1], psi[1:])
     bound = np.full_like(ends, np.inf)
     rate = kappa + np.sqrt(1 + (a * kappa) ** 2) / L1
@@ -367,7 +368,8 @@ def _hitch_intervals(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, leng
 def _hitch_bound(states: np.ndarray, kappa: np.ndarray, ds: np.ndarray, lengths: Any,
                  error: float) -> float:
     if states.shape[0] == 1:
-        return float(abs(states[0, 2] - states[0, 3]) + error)
+        return float(abs((states[0, 2] - states[0, 3] + math.pi) % (2 * math.pi) - math.pi)
+                     + error)
     return float(np.max(_hitch_intervals(states, kappa, ds, lengths, error)))
 
 

@@ -382,3 +382,11 @@ def test_the_hitch_bound_is_tighter_than_the_plain_rate_but_not_below_the_truth(
     crude = np.max(np.maximum(np.maximum(sampled[:-1], sampled[1:]),
                               (sampled[:-1] + sampled[1:] + plain * 0.5) / 2))
     assert psi.max() <= bound < crude
+
+
+def test_the_hitch_bound_ignores_whole_turns_between_the_headings():
+    s, states = integrate_path((0.0, 0.0, 0.0, 0.0), 20.0, 201, lambda v: 0.05, PARAMS)
+    turned = states.copy()
+    turned[:, 3] -= 2 * math.pi
+    assert certify_hitch(s, turned, 0.05, PARAMS.lengths) == pytest.approx(
+        certify_hitch(s, states, 0.05, PARAMS.lengths), abs=1e-9)
