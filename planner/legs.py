@@ -21,7 +21,8 @@ then straight on along the goal line exactly as far as the trailer needs to stra
 (|ψ| <= ``straighten_hitch_deg``; on a line dψ/ds = −sin ψ / L1 whatever the coupling
 offset, so the distance is L1·ln(tan(|ψ0|/2) / tan(ψs/2))); then reverse along the straight
 line from there to the stop position (trailer rear edge ``stop_margin_m`` before the slot's
-back, trailer axle on the slot's centre line, the rig straight along the slot). On that
+back, trailer axle on the slot's centre line, the rig straight along that line — which is
+the slot's centre line up to the goal's heading tolerance). On that
 straight reverse the trailer is taken as aligned with the tractor; its residual hitch (at
 most ``straighten_hitch_deg``, held by the tracker) enters the clearance certificate as a
 heading uncertainty.
@@ -313,12 +314,22 @@ def straighten_distance(hitch_rad: float, straight_rad: float, trailer_wheelbase
                                           / math.tan(straight_rad / 2.0))
 
 
-def stop_pose(slot: Slot, params: VehicleParams, stop_margin_m: float) -> np.ndarray:
-    """Tractor rear axle (x, y) at the stop: rig straight along the slot, trailer axle on its
-    centre line, trailer rear edge ``stop_margin_m`` before the back wall."""
+def stop_pose(slot: Slot, params: VehicleParams, stop_margin_m: float,
+              from_xy: Sequence[float] | np.ndarray | None = None) -> np.ndarray:
+    """Tractor rear axle (x, y) at the stop of a straight reverse.
+
+    The trailer axle is on the slot's centre line, the trailer's rear edge ``stop_margin_m``
+    before the back wall, and the rig straight along the line from ``from_xy`` (the reverse
+    leg's start; None: along the slot's centre line).
+    """
     axle_station = -(slot.depth_m - stop_margin_m) + params.trailer.rear_overhang_m
-    rear_axle_station = axle_station + params.trailer_wheelbase_m - params.coupling_offset_m
-    return slot.to_world(rear_axle_station, 0.0)
+    axle = slot.to_world(axle_station, 0.0)
+    if from_xy is None:
+        u = slot.direction
+    else:
+        d = np.asarray(from_xy, dtype=float) - axle
+        u = d / max(float(np.hypot(*d)), 1e-12)
+    return axle + (params.trailer_wheelbase_m - params.coupling_offset_m) * u
 
 
 def paper_legs(curve: PiecewiseBezier, kappa_bound: float, params: VehicleParams, slot: Slot,
@@ -346,8 +357,8 @@ def paper_legs(curve: PiecewiseBezier, kappa_bound: float, params: VehicleParams
         line = line_curve(end[:2], tip)
         both = PiecewiseBezier([*pw.segments, *line.segments])
         forward = trace_leg(both, "forward", th0_start - start_hitch_rad, params, kappa_bound)
-    stop = stop_pose(slot, params, stop_margin_m)
     fwd_end = forward.states[-1, :2]
+    stop = stop_pose(slot, params, stop_margin_m, fwd_end)
     if float(np.dot(fwd_end - stop, slot.direction)) <= 0.0:
         raise ValueError("the forward leg ends behind the stop position inside the slot: "
                          "there is no straight reverse into it")

@@ -21,8 +21,6 @@ import math
 import time
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from planner.legs import LegTrace, paper_legs
 from planner.plan import PlanResult, plan_path
 from planner.settings import PlanSettings, PlanTask
@@ -73,17 +71,17 @@ class ManoeuvreCertificate:
 
 def certify_legs(traces: list[LegTrace], task: PlanTask) -> ManoeuvreCertificate:
     """Certified hitch bound and clearance over every leg (vehicle.clearance's certificates)."""
+    from vehicle.clearance import certify_hitch, certify_path_clearance
+
     assert task.vehicle is not None
     params = task.vehicle
     hitch = 0.0
     for tr in traces:
-        bound = _certify_hitch(tr, params.lengths)
-        hitch = max(hitch, bound + tr.heading_error_rad)
+        hitch = max(hitch, float(certify_hitch(tr.s, tr.states, tr.kappa_bound, params.lengths,
+                                               heading_error_rad=tr.heading_error_rad)))
     yard = task.yard
     if yard is None or yard.is_empty:
         return ManoeuvreCertificate(hitch, math.inf, {}, -1)
-    from vehicle.clearance import certify_path_clearance
-
     by: dict[str, float] = {name: math.inf for name in yard.names}
     least, worst, at, name_at = math.inf, -1, math.nan, ""
     for i, tr in enumerate(traces):
@@ -96,21 +94,6 @@ def certify_legs(traces: list[LegTrace], task: PlanTask) -> ManoeuvreCertificate
             at = float(rep.at) if rep.at is not None else math.nan
             name_at = rep.obstacle or ""
     return ManoeuvreCertificate(hitch, least, by, worst, at, name_at)
-
-
-def _certify_hitch(tr: LegTrace, lengths: np.ndarray) -> float:
-    """Sampled max |ψ| plus the most it can grow between samples.
-
-    |dψ/ds| <= |κ0| + |dθ1/ds| <= κ_b + (1 + |a|·κ_b)/L1, and between two samples whose
-    |ψ| is at most m_k, m_{k+1} it cannot exceed (m_k + m_{k+1} + Λ·Δs)/2.
-    """
-    a, l1 = abs(float(lengths[1])), float(lengths[2])
-    lam = tr.kappa_bound + (1.0 + a * tr.kappa_bound) / l1
-    m = np.abs(tr.states[:, 2] - tr.states[:, 3])
-    if m.size < 2:
-        return float(m.max(initial=0.0))
-    between = 0.5 * (m[1:] + m[:-1] + lam * np.diff(tr.s))
-    return float(max(m.max(), between.max()))
 
 
 def _with_legs(res: PlanResult, traces: list[LegTrace], cert: ManoeuvreCertificate,

@@ -12,8 +12,8 @@ Why separating lines
 For each node × body × obstacle a line with normal n = (cos φ, sin φ) and offset β is a
 decision variable; the constraints are
 
-    n·c_i − β >= req   for the body's four corners c_i,
-    n·q_v − β <= 0     for the obstacle's vertices q_v.
+    n·(c_i − o) − β >= req   for the body's four corners c_i,
+    n·(q_v − o) − β <= 0     for the obstacle's vertices q_v (o: their mean).
 
 Two convex polygons are at least ``req`` apart exactly when such a line exists, so this is
 exact for convex pairs, not an approximation by circles or sampled points; it is smooth
@@ -169,6 +169,10 @@ class YardOcp:
                    verts: Any) -> Any:
         """Separation constraints (>= 0), node-major: body corners, then obstacle vertices."""
         n, k_obs, n_v = self.intervals, self.obstacles, self.vertices
+        # β is measured from each obstacle's vertex mean: O(size) instead of O(position),
+        # which keeps the φ-gradients of the constraints as small as the pair's distance
+        centre = [(ca.sum2(verts[0, j * n_v:(j + 1) * n_v]) / n_v,
+                   ca.sum2(verts[1, j * n_v:(j + 1) * n_v]) / n_v) for j in range(k_obs)]
         out = []
         for k in range(1, n + 1):
             x, y, th, psi = big_x[0, k], big_x[1, k], big_x[2, k], big_x[4, k]
@@ -182,10 +186,12 @@ class YardOcp:
                     col = ((k - 1) * 2 + b) * k_obs + j
                     phi, beta = lines[0, col], lines[1, col]
                     nx, ny = ca.cos(phi), ca.sin(phi)
+                    ox, oy = centre[j]
                     for cx, cy in corners:
-                        out.append(nx * cx + ny * cy - beta - q["req"] + slack[col])
+                        out.append(nx * (cx - ox) + ny * (cy - oy) - beta - q["req"]
+                                   + slack[col])
                     for v in range(n_v):
-                        vx, vy = verts[0, j * n_v + v], verts[1, j * n_v + v]
+                        vx, vy = verts[0, j * n_v + v] - ox, verts[1, j * n_v + v] - oy
                         out.append(beta - nx * vx - ny * vy)
         return ca.vertcat(*out)
 

@@ -54,12 +54,19 @@ class _Piece:
 
 
 def _pieces(yard: Yard, offset: np.ndarray) -> list[_Piece]:
-    """Every obstacle and every boundary edge (a segment), moved into the local frame."""
+    """Every obstacle and every boundary edge (a segment), moved into the local frame.
+
+    A boundary edge gets a third vertex just outside its midpoint: the outside is the
+    obstacle, and a padding vertex of a segment would otherwise be collinear with it.
+    """
     out = [_Piece(o.name, np.asarray(o.polygon, dtype=float) - offset) for o in yard.obstacles]
     if yard.boundary is not None:
         b = np.asarray(yard.boundary, dtype=float) - offset
         for i in range(b.shape[0]):
-            out.append(_Piece(BOUNDARY, np.array([b[i], b[(i + 1) % b.shape[0]]])))
+            p0, p1 = b[i], b[(i + 1) % b.shape[0]]
+            d = p1 - p0
+            outward = np.array([d[1], -d[0]]) / max(float(np.hypot(*d)), 1e-12)
+            out.append(_Piece(BOUNDARY, np.array([p0, p0 + 0.5 * d + 0.05 * outward, p1])))
     return out
 
 
@@ -96,17 +103,20 @@ def _near(pieces: list[_Piece], corners: np.ndarray, within: float) -> list[int]
 
 def _padded(pieces: list[_Piece], chosen: list[int], k_obs: int, n_v: int,
             far: np.ndarray) -> np.ndarray:
-    """``(K, V, 2)``: the chosen pieces (last vertex repeated), then far-away dummy triangles."""
+    """``(K, V, 2)``: the chosen pieces, then far-away dummy triangles.
+
+    Missing vertices are filled with the piece's centroid, strictly inside it, so a padding
+    constraint is never active (repeating a vertex would duplicate a constraint and make
+    the KKT system singular).
+    """
     out = np.empty((k_obs, n_v, 2))
     for j in range(k_obs):
         if j < len(chosen):
             v = pieces[chosen[j]].vertices
-            out[j, :v.shape[0]] = v
-            out[j, v.shape[0]:] = v[-1]
         else:
-            tri = far + np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) + 3.0 * j
-            out[j, :3] = tri
-            out[j, 3:] = tri[-1]
+            v = far + np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) + 3.0 * j
+        out[j, :v.shape[0]] = v
+        out[j, v.shape[0]:] = v.mean(axis=0)
     return out
 
 
@@ -146,6 +156,7 @@ def _init_lines(corners: np.ndarray, polys: np.ndarray) -> tuple[np.ndarray, np.
     beta = np.take_along_axis(obs_max, best[..., None], axis=3)[..., 0]
     gap = np.take_along_axis(sep, best[..., None], axis=3)[..., 0]
     phi = np.arctan2(n[..., 1], n[..., 0])
+    beta = beta - np.einsum("nbkd,kd->nbk", n, polys.mean(axis=1))  # from the vertex mean
     return np.stack([phi, beta + 0.5 * np.maximum(gap, 0.0)], axis=-1), gap
 
 
@@ -211,7 +222,7 @@ def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
     w = np.zeros(0)
     gap = -math.inf
     for _ in range(_ROUNDS):
-        n_v = max(3, bucket(max(pieces[i].vertices.shape[0] for i in chosen), (4, 6, 8, 12, 16)))
+        n_v = bucket(max(pieces[i].vertices.shape[0] for i in chosen), (3, 4, 6, 8, 12, 16))
         new = get_yard_ocp(n, bucket(len(chosen)), n_v, min(settings.max_iter, _MAX_ITER),
                            settings.solver_options)
         polys = _padded(pieces, chosen, new.obstacles, n_v, far)
