@@ -150,15 +150,23 @@ def _seed(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: i
     return [fwd, rev], [np.zeros(n), np.zeros(n)], np.array([l_f, l_r])
 
 
-def _pieces(task: PlanTask, offset: np.ndarray) -> list[_Piece]:
+def _pieces(task: PlanTask, offset: np.ndarray) -> tuple[list[_Piece], np.ndarray]:
+    """Obstacles and non-supporting boundary edges (segments), and the supporting edges as
+    half-planes ``(H, 3)`` (outward normal, offset): local frame."""
     assert task.yard is not None
     out = [_Piece(o.name, np.asarray(o.polygon, dtype=float) - offset)
            for o in task.yard.obstacles]
+    planes = []
     if task.yard.boundary is not None:
         b = np.asarray(task.yard.boundary, dtype=float) - offset
         for i in range(b.shape[0]):
-            out.append(_Piece(BOUNDARY, np.array([b[i], b[(i + 1) % b.shape[0]]])))
-    return out
+            e = b[(i + 1) % b.shape[0]] - b[i]
+            nrm = np.array([e[1], -e[0]]) / float(np.hypot(*e))  # outward (CCW polygon)
+            if np.all((b - b[i]) @ nrm <= 1e-9 * (1.0 + float(np.abs(b).max()))):
+                planes.append([nrm[0], nrm[1], float(nrm @ b[i])])
+            else:
+                out.append(_Piece(BOUNDARY, np.array([b[i], b[(i + 1) % b.shape[0]]])))
+    return out, np.array(planes).reshape(-1, 3)
 
 
 def _near(pieces: list[_Piece], corners: np.ndarray, within: float) -> list[int]:
@@ -357,7 +365,9 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
     sig_f = settings.sharpness_per_m2
     sigmas = (sig_f, sig_f * v.forward_speed_mps / v.reverse_speed_mps)
     nodes, inputs, lengths = _seed(task, v, slot, offset, n, stop)
-    pieces = _pieces(task, offset) if task.has_yard else []
+    pieces, planes = _pieces(task, offset) if task.has_yard else ([], np.zeros((0, 3)))
+    n_h = _bucket(max(planes.shape[0], 1), (4, 8, 16, 32, 64))
+    planes = np.vstack([planes, np.tile([0.0, 0.0, 1e3], (n_h - planes.shape[0], 1))])
     clearance = task.yard.clearance_m if task.yard is not None else 0.0
     corners = np.concatenate([body_corners(nodes[i], d, v) for i, d in enumerate((1.0, -1.0))])
     chosen = _near(pieces, corners, clearance + PRUNE_M) if pieces else []
@@ -374,10 +384,10 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
     iterations = 0
     sol: AlleySolution | None = None
     for _ in range(_ROUNDS):
-        k_obs = _bucket(max(len(chosen), 1), (4, 8, 12, 16, 24, 32))
+        k_obs = _bucket(max(len(chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
         n_v = _bucket(max([pieces[i].vertices.shape[0] for i in chosen] + [3]), (4, 8, 16))
         new = get_alley_ocp(n, k_obs, n_v, settings.cusp_steering == "continuous",
-                            settings.max_iter, settings.solver_options)
+                            settings.max_iter, settings.solver_options, n_h)
         polys = _padded(pieces, chosen, k_obs, n_v, far)
         if w is None or new is not ocp:
             if w is not None and ocp is not None:
@@ -387,7 +397,8 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
                      for i, d in enumerate((1.0, -1.0))]
             w = new.pack(nodes, inputs, lengths, lines)
         ocp = new
-        p = ocp.parameters(v, r, sigmas, clearance + margin, stop - offset, th_end, polys)
+        p = ocp.parameters(v, r, sigmas, clearance + margin, stop - offset, th_end, polys,
+                           planes)
         sol = ocp.solve(w, p, start, v.max_hitch_rad, end_hitch, z_max, u_max)
         iterations += sol.iterations
         if not sol.solver_success:

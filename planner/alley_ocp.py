@@ -107,14 +107,17 @@ class AlleyOcp:
     """How many alley OCPs were built in this process (tests check reuse)."""
 
     def __init__(self, intervals: int, pieces: int, vertices: int, continuous: bool,
-                 max_iter: int = 500, solver_options: Mapping[str, Any] | None = None) -> None:
+                 max_iter: int = 500, solver_options: Mapping[str, Any] | None = None,
+                 half_planes: int = 4) -> None:
         AlleyOcp.builds += 1
         n = self.n = int(intervals)
         k_obs = self.pieces = int(pieces)
         n_v = self.vertices = int(vertices)
-        p = ca.SX.sym("p", len(_SCALARS) + 2 * k_obs * n_v)
+        n_h = self.half_planes = int(half_planes)
+        p = ca.SX.sym("p", len(_SCALARS) + 2 * k_obs * n_v + 3 * n_h)
         q = {name: p[i] for name, i in _Q.items()}
-        verts = ca.reshape(p[len(_SCALARS):], 2, k_obs * n_v)
+        verts = ca.reshape(p[len(_SCALARS):len(_SCALARS) + 2 * k_obs * n_v], 2, k_obs * n_v)
+        planes = ca.reshape(p[len(_SCALARS) + 2 * k_obs * n_v:], 3, n_h)
         lengths = ca.vertcat(q["L0"], q["a"], q["L1"])
         xs, us, hs = ca.SX.sym("xs", _NX), ca.SX.sym("us"), ca.SX.sym("hs")
         steps = []
@@ -157,7 +160,7 @@ class AlleyOcp:
                  th1 - q["th_end"]]
         g.append(ca.vertcat(*link))
         self.n_eq = sum(int(e.numel()) for e in g)
-        col = [self._collision(big_x[i], lines[i], LEG_DIRECTIONS[i], q, verts)
+        col = [self._collision(big_x[i], lines[i], LEG_DIRECTIONS[i], q, verts, planes)
                for i in range(2)]
         g += col
         self.n_col = sum(int(c.numel()) for c in col)
@@ -173,8 +176,10 @@ class AlleyOcp:
                                  {"x": w, "p": p, "f": cost, "g": ca.vertcat(*g)}, opts)
 
     def _collision(self, big_x: Any, lines: Any, d: float, q: dict[str, Any],
-                   verts: Any) -> Any:
-        """Separation constraints (>= 0) at nodes 1..N of one leg."""
+                   verts: Any, planes: Any) -> Any:
+        """Separation constraints (>= 0) at nodes 1..N of one leg; half-planes
+        (nx, ny, c): every corner keeps n·p <= c − req (boundary edges that support the
+        drivable area, where a fixed line is exact)."""
         n, k_obs, n_v = self.n, self.pieces, self.vertices
         out = []
         for k in range(1, n + 1):
@@ -185,6 +190,11 @@ class AlleyOcp:
             ax, ay = kx - q["L1"] * ca.cos(th1), ky - q["L1"] * ca.sin(th1)
             bodies = (_corners(x, y, th0, q["tr_rear"], q["tr_front"], q["tr_half"]),
                       _corners(ax, ay, th1, q["tl_rear"], q["tl_front"], q["tl_half"]))
+            for corners in bodies:
+                for j in range(self.half_planes):
+                    for cx, cy in corners:
+                        out.append(planes[2, j] - q["req"] - planes[0, j] * cx
+                                   - planes[1, j] * cy)
             for b, corners in enumerate(bodies):
                 for j in range(k_obs):
                     c = ((k - 1) * 2 + b) * k_obs + j
@@ -222,9 +232,12 @@ class AlleyOcp:
 
     def parameters(self, vehicle: VehicleParams, radius: float, sigmas: tuple[float, float],
                    req: float, axle_end: np.ndarray, heading_end: float,
-                   polygons: np.ndarray, w_smooth: float = 1.0) -> np.ndarray:
-        """The parameter vector; ``polygons`` ``(K, V, 2)`` in the OCP's frame."""
-        p = np.zeros(len(_SCALARS) + 2 * self.pieces * self.vertices)
+                   polygons: np.ndarray, planes: np.ndarray,
+                   w_smooth: float = 1.0) -> np.ndarray:
+        """The parameter vector; ``polygons`` ``(K, V, 2)`` and ``planes`` ``(H, 3)``
+        (unit normal, offset) in the OCP's frame."""
+        kv = 2 * self.pieces * self.vertices
+        p = np.zeros(len(_SCALARS) + kv + 3 * self.half_planes)
         vals = {"radius": radius, "sig_f": sigmas[0], "sig_r": sigmas[1],
                 "L0": vehicle.tractor_wheelbase_m, "a": vehicle.coupling_offset_m,
                 "L1": vehicle.trailer_wheelbase_m,
@@ -236,7 +249,8 @@ class AlleyOcp:
                 "w_smooth": w_smooth}
         for name, v in vals.items():
             p[_Q[name]] = v
-        p[len(_SCALARS):] = np.asarray(polygons, dtype=float).reshape(-1)
+        p[len(_SCALARS):len(_SCALARS) + kv] = np.asarray(polygons, dtype=float).reshape(-1)
+        p[len(_SCALARS) + kv:] = np.asarray(planes, dtype=float).reshape(-1)
         return p
 
     def solve(self, w0: np.ndarray, p: np.ndarray, start: np.ndarray, hitch_max: float,
@@ -275,13 +289,15 @@ _CACHE: dict[tuple[Any, ...], AlleyOcp] = {}
 
 
 def get_alley_ocp(intervals: int, pieces: int, vertices: int, continuous: bool,
-                  max_iter: int = 500, solver_options: Mapping[str, Any] | None = None
-                  ) -> AlleyOcp:
+                  max_iter: int = 500, solver_options: Mapping[str, Any] | None = None,
+                  half_planes: int = 4) -> AlleyOcp:
     """The cached :class:`AlleyOcp` for these sizes and options (built on first use only)."""
     key = (int(intervals), int(pieces), int(vertices), bool(continuous), int(max_iter),
-           json.dumps(dict(solver_options or {}), sort_keys=True, default=str))
+           json.dumps(dict(solver_options or {}), sort_keys=True, default=str),
+           int(half_planes))
     ocp = _CACHE.get(key)
     if ocp is None:
-        ocp = AlleyOcp(intervals, pieces, vertices, continuous, max_iter, solver_options)
+        ocp = AlleyOcp(intervals, pieces, vertices, continuous, max_iter, solver_options,
+                       half_planes)
         _CACHE[key] = ocp
     return ocp
