@@ -26,7 +26,7 @@ from planner.legs import LegTrace, arc_parameters
 from planner.manoeuvre import ManoeuvreCertificate, _traces, _with_legs, certify_legs
 from planner.plan import PlanResult, _succeed, _verify
 from planner.settings import PlanSettings, PlanTask
-from planner.smooth_ocp import OCP_INTERVALS, quintic_chain
+from planner.smooth_ocp import quintic_chain
 from planner.yard_ocp import YardOcp, YardSolution, bucket, get_yard_ocp
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Yard
@@ -39,6 +39,10 @@ PRUNE_M = 3.0
 constraints (they are still certified)."""
 MARGIN_M = 0.1
 """First margin over the clearance that the OCP keeps (m)."""
+YARD_INTERVALS = 64
+"""Arc-length intervals of the yard OCP: coarser than the open-plane OCP's (the collision
+constraints cost per node), its discretisation error is absorbed by the margin and checked
+by the certificate."""
 _ROUNDS = 4
 _MAX_ITER = 200
 _Z_MARGIN = 2e-4
@@ -208,7 +212,7 @@ def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
     chosen = _near(pieces, seed_corners[::4], yard.clearance_m + PRUNE_M)
     if not chosen:
         return _with_legs(open_plane, traces, cert, task, t0)
-    n = OCP_INTERVALS
+    n = YARD_INTERVALS
     nodes, du, total = _seed_nodes(open_plane.curve.to_bezier().translated(-offset), traces[0],
                                    n, r_min)
     u = np.clip(du / (total / n) / (sigma * r_min), -1.0, 1.0)
@@ -263,10 +267,11 @@ def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
 def _solve(ocp: YardOcp, w: np.ndarray, local: PlanTask, settings: PlanSettings, sigma: float,
            thg: float, vehicle: VehicleParams, req: float, polys: np.ndarray, z_max: float,
            u_max: float, lower: float, seed_gap: float) -> tuple[YardSolution, int]:
-    """Solve for ``req``; when the seed is closer than that, first for distances it meets.
+    """Solve for ``req`` from the seed; if that fails, by homotopy on the distance.
 
     The homotopy starts at the seed's own least separation (negative: the penetration
-    depth), where the seed is feasible, and steps to ``req``.
+    depth), where the seed is feasible, and steps to ``req`` by at most
+    :data:`HOMOTOPY_STEP_M`.
     """
     hitch = vehicle.max_hitch_rad
 
@@ -274,11 +279,13 @@ def _solve(ocp: YardOcp, w: np.ndarray, local: PlanTask, settings: PlanSettings,
         p = ocp.parameters(local, settings.weights, sigma, thg, vehicle, r, polys)
         return ocp.solve(w0, local, p, hitch, z_max, u_max, lower * (1 - 1e-6))
 
+    first = run(w, req)
+    if first.ocp.solver_success or req - seed_gap <= HOMOTOPY_STEP_M:
+        return first, first.ocp.iterations
     start = seed_gap - 0.05
     count = max(1, math.ceil((req - start) / HOMOTOPY_STEP_M))
-    steps = ([req] if req - seed_gap <= HOMOTOPY_STEP_M
-             else list(np.linspace(start, req, count + 1)))
-    its = 0
+    steps = list(np.linspace(start, req, count + 1))
+    its = first.ocp.iterations
     wk = w
     for r in steps:
         sol = run(wk, r)
@@ -286,11 +293,6 @@ def _solve(ocp: YardOcp, w: np.ndarray, local: PlanTask, settings: PlanSettings,
         if not sol.ocp.solver_success:
             break
         wk = sol.ocp.x
-    if not sol.ocp.solver_success and len(steps) > 1:  # the continuation lost its way: direct
-        direct = run(w, req)
-        its += direct.ocp.iterations
-        if direct.ocp.solver_success:
-            return direct, its
     return sol, its
 
 
