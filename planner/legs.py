@@ -125,27 +125,34 @@ def _piece_cumulative(hod: np.ndarray, grid: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(cells)])
 
 
-def _partial(hod: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Arc length of one piece from ``a_i`` to ``b_i`` (vectorised Gauss–Legendre)."""
-    half = 0.5 * (b - a)
-    t = (0.5 * (a + b))[:, None] + half[:, None] * _GL_X[None, :]
-    v = bernstein_matrix(hod.shape[0] - 1, t.ravel()) @ hod
-    return half * (np.hypot(v[:, 0], v[:, 1]).reshape(t.shape) @ _GL_W)
+def _hermite_s(s0: np.ndarray, s1: np.ndarray, v0: np.ndarray, v1: np.ndarray, h: float,
+               x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cubic Hermite arc length on a cell of width ``h`` at ``x`` in [0, 1], and ds/dt."""
+    x2, x3 = x * x, x * x * x
+    val = ((2 * x3 - 3 * x2 + 1) * s0 + (x3 - 2 * x2 + x) * h * v0
+           + (-2 * x3 + 3 * x2) * s1 + (x3 - x2) * h * v1)
+    der = ((6 * x2 - 6 * x) * s0 + (3 * x2 - 4 * x + 1) * h * v0
+           + (-6 * x2 + 6 * x) * s1 + (3 * x2 - 2 * x) * h * v1) / h
+    return val, der
 
 
 def arc_parameters(curve: PiecewiseBezier, s: np.ndarray) -> tuple[np.ndarray, float]:
     """The curve parameter ``u`` at arc lengths ``s`` (clipped to the curve) and the length.
 
-    Each piece's arc length is tabulated by Gauss–Legendre on 64 cells and inverted by
-    interpolation plus two Newton steps, to ~1e-12 m.
+    Each piece's arc length is tabulated by 16-point Gauss–Legendre on 64 cells (exact to
+    rounding for these smooth speeds) and inverted with the cubic Hermite interpolant of
+    s(t) through the table and the speeds (its error is ~1e-9 m on a cell), by Newton.
     """
-    grid = np.linspace(0.0, 1.0, 65)
-    tables, hods = [], []
+    cells = 64
+    grid = np.linspace(0.0, 1.0, cells + 1)
+    h = 1.0 / cells
+    tables, speeds = [], []
     for seg in curve.segments:
         pts = np.asarray(seg.control_points, dtype=float)
         hod = seg.degree * np.diff(pts, axis=0)
-        hods.append(hod)
         tables.append(_piece_cumulative(hod, grid))
+        v = bernstein_matrix(hod.shape[0] - 1, grid) @ hod
+        speeds.append(np.hypot(v[:, 0], v[:, 1]))
     lengths = np.array([t[-1] for t in tables])
     starts = np.concatenate([[0.0], np.cumsum(lengths)])
     total = float(starts[-1])
@@ -155,14 +162,14 @@ def arc_parameters(curve: PiecewiseBezier, s: np.ndarray) -> tuple[np.ndarray, f
     for i in np.unique(piece):
         m = piece == i
         sig = s[m] - starts[i]
-        t = np.interp(sig, tables[i], grid)
-        for _ in range(2):
-            j = np.clip(np.searchsorted(grid, t, side="right") - 1, 0, grid.size - 2)
-            here = tables[i][j] + _partial(hods[i], grid[j], t)
-            v = bernstein_matrix(hods[i].shape[0] - 1, t) @ hods[i]
-            speed = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-12)
-            t = np.clip(t - (here - sig) / speed, 0.0, 1.0)
-        u[m] = i + t
+        tab, sp = tables[i], speeds[i]
+        j = np.clip(np.searchsorted(tab, sig, side="right") - 1, 0, cells - 1)
+        width = np.maximum(tab[j + 1] - tab[j], 1e-300)
+        x = np.clip((sig - tab[j]) / width, 0.0, 1.0)
+        for _ in range(3):
+            val, der = _hermite_s(tab[j], tab[j + 1], sp[j], sp[j + 1], h, x)
+            x = np.clip(x - (val - sig) / np.maximum(der * h, 1e-300), 0.0, 1.0)
+        u[m] = i + grid[j] + h * x
     return u, total
 
 
