@@ -24,8 +24,8 @@ distance is non-smooth where the nearest feature switches, and "body vertices in
 needs a convex corridor per node chosen beforehand. The price is two variables per pair,
 which the pruning keeps small: only obstacles the open-plane motion comes near are
 constrained (the certificate still checks all of them, and adds one that it finds short).
-Boundary edges are segment obstacles (two vertices): the body starts inside and the
-constraints keep it from crossing any edge.
+Boundary edges are thin triangle obstacles (the edge and a point just outside its middle):
+the body starts inside and the constraints keep it from crossing any edge.
 
 Build once: the obstacle count and vertex count are build-time sizes (bucketed; unused slots
 hold far-away dummies) and the geometry, the clearance and the vehicle are parameters, so a
@@ -53,14 +53,12 @@ __all__ = ["YardOcp", "YardSolution", "bucket", "get_yard_ocp"]
 
 _NX = 5  # x, y, θ, z, ψ
 _SCALARS = ("radius", "sigma", "w_length", "w_heading", "w_smooth", "thg", "L0", "a", "L1",
-            "tr_rear", "tr_front", "tr_half", "tl_rear", "tl_front", "tl_half", "req", "rho")
+            "tr_rear", "tr_front", "tr_half", "tl_rear", "tl_front", "tl_half", "req")
 _Q = {name: i for i, name in enumerate(_SCALARS)}
 LINE_REGULARISATION = 1e-4
 """Weight of a proximal term pulling each separating line (φ in rad, β in m) towards its
 warm start: a line is not unique where its constraints are slack, and without curvature
 there the KKT matrix is singular (IPOPT then regularises heavily and crawls)."""
-ELASTIC_WEIGHT = 100.0
-"""Cost per metre of violated separation in an elastic solve (far above a metre of path)."""
 
 
 def bucket(count: int, sizes: tuple[int, ...] = (1, 2, 4, 8, 12, 16, 24, 32)) -> int:
@@ -81,8 +79,6 @@ class YardSolution:
     """``(N + 1,)`` ψ at the nodes (rad)."""
     lines: np.ndarray
     """``(N, 2, K, 2)`` φ, β of every separating line (warm start)."""
-    max_slack: float = 0.0
-    """Largest elastic slack (m): 0 when every separation holds."""
 
 
 def _corners(x: Any, y: Any, heading: Any, rear: Any, front: Any, half: Any) -> list[Any]:
@@ -141,17 +137,16 @@ class YardOcp:
         big_x = ca.SX.sym("X", _NX, n + 1)
         big_u = ca.SX.sym("U", n)
         lines = ca.SX.sym("S", 2, n * 2 * k_obs)  # φ, β per node (1..N) × body × obstacle
-        slack = ca.SX.sym("E", n * 2 * k_obs)  # elastic slack per pair (bounded to 0: hard)
         total = ca.SX.sym("L")
         h = total / n
         dyn = ca.horzcat(*[step(big_x[:, k], big_u[k], h, p) - big_x[:, k + 1]
                            for k in range(n)])
-        col = self._collision(big_x, lines, slack, q, verts)
+        col = self._collision(big_x, lines, q, verts)
         heading_err = big_x[2, n] - q["thg"]
         cost = (q["w_length"] * total + q["w_heading"] * heading_err**2
-                + q["w_smooth"] * h * sigma**2 * ca.sumsqr(big_u) + q["rho"] * ca.sum1(slack)
+                + q["w_smooth"] * h * sigma**2 * ca.sumsqr(big_u)
                 + LINE_REGULARISATION * ca.sumsqr(ca.vec(lines) - line_ref))
-        w = ca.vertcat(ca.vec(big_x), big_u, total, ca.vec(lines), slack)
+        w = ca.vertcat(ca.vec(big_x), big_u, total, ca.vec(lines))
         self.n_w = int(w.numel())
         self.n_dyn = _NX * n
         self.n_col = int(col.numel())
@@ -165,8 +160,7 @@ class YardOcp:
                                  {"x": w, "p": p, "f": cost, "g": ca.vertcat(ca.vec(dyn), col)},
                                  opts)
 
-    def _collision(self, big_x: Any, lines: Any, slack: Any, q: dict[str, Any],
-                   verts: Any) -> Any:
+    def _collision(self, big_x: Any, lines: Any, q: dict[str, Any], verts: Any) -> Any:
         """Separation constraints (>= 0), node-major: body corners, then obstacle vertices."""
         n, k_obs, n_v = self.intervals, self.obstacles, self.vertices
         # β is measured from each obstacle's vertex mean: O(size) instead of O(position),
@@ -188,8 +182,7 @@ class YardOcp:
                     nx, ny = ca.cos(phi), ca.sin(phi)
                     ox, oy = centre[j]
                     for cx, cy in corners:
-                        out.append(nx * (cx - ox) + ny * (cy - oy) - beta - q["req"]
-                                   + slack[col])
+                        out.append(nx * (cx - ox) + ny * (cy - oy) - beta - q["req"])
                     for v in range(n_v):
                         vx, vy = verts[0, j * n_v + v] - ox, verts[1, j * n_v + v] - oy
                         out.append(beta - nx * vx - ny * vy)
@@ -204,15 +197,13 @@ class YardOcp:
         nodes = w[:nn].reshape(n + 1, _NX)
         u = w[nn:nn + n]
         total = float(w[nn + n])
-        n_l = 4 * n * k_obs
-        lines = w[nn + n + 1:nn + n + 1 + n_l].reshape(n, 2, k_obs, 2)
+        lines = w[nn + n + 1:].reshape(n, 2, k_obs, 2)
         return nodes, u, total, lines
 
     def pack(self, nodes: np.ndarray, u: np.ndarray, total: float,
              lines: np.ndarray) -> np.ndarray:
         """The decision vector from its parts (inverse of :meth:`unpack`)."""
-        return np.concatenate([nodes.ravel(), u, [total], lines.ravel(),
-                               np.zeros(2 * self.intervals * self.obstacles)])
+        return np.concatenate([nodes.ravel(), u, [total], lines.ravel()])
 
     def parameters(self, task: PlanTask, weights: Weights, sigma: float, thg: float,
                    vehicle: VehicleParams, req: float, polygons: np.ndarray) -> np.ndarray:
@@ -228,7 +219,7 @@ class YardOcp:
                 "tr_rear": vehicle.tractor.rear_overhang_m, "tr_front": vehicle.tractor.front_m,
                 "tr_half": vehicle.tractor.width_m / 2,
                 "tl_rear": vehicle.trailer.rear_overhang_m, "tl_front": vehicle.trailer.front_m,
-                "tl_half": vehicle.trailer.width_m / 2, "req": req, "rho": ELASTIC_WEIGHT}
+                "tl_half": vehicle.trailer.width_m / 2, "req": req}
         for name, v in vals.items():
             p[_Q[name]] = v
         p[len(_SCALARS):len(_SCALARS) + self._n_geom] = np.asarray(
@@ -236,14 +227,8 @@ class YardOcp:
         return p
 
     def solve(self, w0: np.ndarray, task: PlanTask, p: np.ndarray, hitch_max: float,
-              z_max: float, u_max: float, min_length: float = 0.0,
-              elastic: bool = False) -> YardSolution:
-        """One IPOPT run from ``w0`` (goal heading branch and bounds as in the open OCP).
-
-        ``elastic``: the separation constraints may be violated at the price
-        :data:`ELASTIC_WEIGHT` per metre (always feasible; a local minimum with slack left
-        means the seed's homotopy class is blocked); otherwise they are hard.
-        """
+              z_max: float, u_max: float, min_length: float = 0.0) -> YardSolution:
+        """One IPOPT run from ``w0`` (goal heading branch and bounds as in the open OCP)."""
         n = self.intervals
         r = task.min_radius_m
         thg = float(p[_Q["thg"]])
@@ -258,12 +243,9 @@ class YardOcp:
         ubn[n, :4] = [task.goal_xy[0], task.goal_xy[1], thg + tol, 0.0]
         chord = math.dist(task.start_xy, task.goal_xy)
         n_lines = 4 * n * self.obstacles
-        n_slack = 2 * n * self.obstacles
         lbx = np.concatenate([lbn.ravel(), np.full(n, -u_max),
-                              [max(min_length, 1e-3 * chord)], np.full(n_lines, -inf),
-                              np.zeros(n_slack)])
-        ubx = np.concatenate([ubn.ravel(), np.full(n, u_max), [inf], np.full(n_lines, inf),
-                              np.full(n_slack, inf if elastic else 0.0)])
+                              [max(min_length, 1e-3 * chord)], np.full(n_lines, -inf)])
+        ubx = np.concatenate([ubn.ravel(), np.full(n, u_max), [inf], np.full(n_lines, inf)])
         w0 = np.clip(np.asarray(w0, dtype=float), lbx, ubx)
         p = np.array(p, dtype=float)
         p[len(_SCALARS) + self._n_geom:] = self.unpack(w0)[3].ravel()
@@ -283,9 +265,7 @@ class YardOcp:
                           length_m=total, objective=float(sol["f"]), return_status=status,
                           solver_success=ok, iterations=int(stats.get("iter_count", 0)),
                           solve_time_s=elapsed)
-        slack = w[-n_slack:]
-        return YardSolution(ocp=ocp, hitch=nodes[:, 4].copy(), lines=lines.copy(),
-                            max_slack=float(slack.max(initial=0.0)))
+        return YardSolution(ocp=ocp, hitch=nodes[:, 4].copy(), lines=lines.copy())
 
 
 _CACHE: dict[tuple[Any, ...], YardOcp] = {}

@@ -118,3 +118,16 @@ def test_wall_across_the_way_is_infeasible_naming_it():
     assert not r.success and r.status == "infeasible"
     assert "wall" in r.reason and "best certified clearance" in r.reason
     assert r.clearance_m < 0.3 and r.legs  # the best motion reached is reported
+
+
+def test_dock_yard_with_boundary_and_parked_neighbours():
+    from vehicle.yard import dock_yard
+
+    yard = dock_yard(SLOT, clearance_m=0.3, apron_depth_m=77.0, apron_half_width_m=25.0,
+                     stall_width_m=3.6, left=3, right=3, occupied=(-3, -2, -1, 1, 2, 3))
+    r = plan(replace(PAPER, yard=yard, stop_margin_m=1.3))
+    assert r.success, r.reason
+    assert set(r.clearance_by_obstacle_m) == set(yard.names) and "boundary" in yard.names
+    assert r.clearance_m == min(r.clearance_by_obstacle_m.values()) >= 0.3
+    # the reverse leg ends inside the slot, between the parked neighbours
+    assert r.legs[1].samples.y_m[-1] < 0.0
