@@ -25,7 +25,7 @@ import json
 import math
 import statistics
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -295,6 +295,55 @@ def reference(apron_depth_m: float = 36.0, nodes: int = 120,
     return {**res, **chk, "ok": ok, "length_m": sum(res["lengths"])}
 
 
+def _planner_task(start: tuple[float, float, float] = START, apron_depth_m: float = 36.0
+                  ) -> Any:
+    from planner.settings import PlanTask
+
+    return PlanTask(start_xy=start[:2], start_heading_rad=start[2], goal_xy=(0.0, 30.0),
+                    goal_heading_rad=math.pi / 2, min_radius_m=R_MIN, vehicle=VehicleParams(),
+                    slot=SLOT, yard=dock_alley_yard(apron_depth_m), stop_margin_m=STOP_MARGIN)
+
+
+def planner_runs(repeats: int) -> dict[str, Any]:
+    """plan() on dock-alley ``repeats`` times, each from scratch (only the built solver is
+    reused: it is built first by planning the mirrored task)."""
+    from planner.plan import plan
+    from planner.settings import PlanSettings
+
+    settings = PlanSettings(manoeuvre="alley-dock", end_hitch_deg=END_HITCH_DEG)
+    mirrored = (-START[0], START[1], math.pi - START[2])
+    t = time.perf_counter()
+    warm = plan(_planner_task(mirrored), settings)
+    build = time.perf_counter() - t
+    walls, cpus, res = [], [], None
+    for _ in range(repeats):
+        t, c = time.perf_counter(), time.process_time()
+        res = plan(_planner_task(), settings)
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    assert res is not None
+    return {"status": res.status, "success": res.success, "length_m": res.length_m,
+            "legs": [{"direction": leg.direction, "length_m": leg.length_m} for leg in res.legs],
+            "clearance_m": res.clearance_m, "max_hitch_deg": res.max_hitch_deg,
+            "iterations": res.iterations, "median_wall_s": statistics.median(walls),
+            "median_cpu_s": statistics.median(cpus), "walls_s": walls,
+            "mirrored_first_plan_s": build, "mirrored_status": warm.status,
+            "mirrored_length_m": warm.length_m}
+
+
+def apron_bisection(lo: float, hi: float, nodes: int, tol: float = 0.25) -> dict[str, Any]:
+    """Smallest apron depth at which the reference finds a checked one-cusp dock (bisection
+    between an infeasible ``lo`` and a feasible ``hi``)."""
+    probes = []
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        r = reference(mid, nodes)
+        probes.append({"apron_depth_m": mid, "ok": r["ok"], "length_m": r["length_m"]})
+        print(f"  apron {mid:.2f} m: {r['status']}, ok={r['ok']}, L = {r['length_m']:.2f} m")
+        lo, hi = (lo, mid) if r["ok"] else (mid, hi)
+    return {"min_apron_depth_m": hi, "probes": probes}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--nodes", type=int, default=120, help="intervals per leg (reference)")
@@ -315,10 +364,23 @@ def main() -> None:
           f"L = {r['length_m']:.2f} m (forward {r['forward_m']:.2f}, reverse {r['reverse_m']:.2f})"
           f", {r['time_s']:.2f} s, {r['iterations']} it; dense check: clearance "
           f"{r['clearance_m']:.3f} m, hitch {r['max_hitch_deg']:.1f}°, ok={r['ok']}")
+    p = out["planner"] = planner_runs(args.repeats)
+    legs = ", ".join(f"{leg['direction']} {leg['length_m']:.2f}" for leg in p["legs"])
+    print(f"planner alley-dock: {p['status']}, L = {p['length_m']:.2f} m ({legs}), certified "
+          f"clearance {p['clearance_m']:.3f} m, hitch {p['max_hitch_deg']:.1f}°; median "
+          f"{p['median_wall_s']:.2f} s wall / {p['median_cpu_s']:.2f} s CPU over "
+          f"{args.repeats} cold runs (solver built by a first plan of the mirrored task: "
+          f"{p['mirrored_first_plan_s']:.1f} s, {p['mirrored_status']})")
+    out["ratio_length"] = p["length_m"] / r["length_m"]
+    out["ratio_time"] = p["median_wall_s"] / r["time_s"]
+    print(f"ratios planner / reference: length {out['ratio_length']:.4f}, "
+          f"time {out['ratio_time']:.3f}")
+    if args.apron_bisect:
+        out["apron"] = apron_bisection(8.0, 36.0, args.nodes)
+        print(f"reference one-cusp minimum apron: {out['apron']['min_apron_depth_m']:.2f} m")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
 
 
 if __name__ == "__main__":
-    _ = (replace, statistics)
     main()

@@ -7,9 +7,9 @@ the slot's, |ψ| <= ``settings.end_hitch_deg``. The start is ``task.start_*`` at
 
 Flow (:func:`plan_alley`):
 
-1. In a frame with the start at the origin, a geometric seed: straight on along the start
-   heading until just past the slot's centre line, an arc at R_min swinging away from the dock
-   face; the reverse leg a straight blend from there to the stop pose.
+1. In a frame with the start at the origin, a geometric seed: the way out of the slot driven
+   forward (straight, an arc at R_min, a line), reversed, for the reverse leg; the Dubins path
+   from the start to where it ends for the forward leg.
 2. The two-leg OCP (:mod:`planner.alley_ocp`) with the pieces (obstacles, boundary edges) that
    the seed's bodies come within :data:`PRUNE_M` of, keeping ``clearance + margin``.
 3. Each leg's OCP nodes become a G2 chain of Hermite quintics
@@ -42,6 +42,7 @@ import shapely
 from planner import metrics
 from planner.alley_ocp import AlleyOcp, AlleySolution, body_corners, get_alley_ocp
 from planner.curves import PiecewiseBezier
+from planner.dubins import dubins_shortest
 from planner.legs import LegTrace, trace_leg
 from planner.manoeuvre import ManoeuvreCertificate, certify_legs
 from planner.plan import PlanResult, _verify
@@ -65,10 +66,12 @@ END_POS_TOL_M = 0.01
 END_HEADING_TOL_RAD = math.radians(0.1)
 """Allowed trailer heading error at the end (rad)."""
 _ROUNDS = 4
+_INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
 _Z_MARGIN = 2e-4
 _U_MARGIN = 1e-3
-_PAST_M = 8.0
-_TURN_RAD = math.radians(60.0)
+_OUT_M = 2.0
+_TURN_RAD = math.radians(54.0)
+_LINE_M = 10.0
 
 
 @dataclass(frozen=True)
@@ -109,45 +112,59 @@ def alley_end_errors(state: np.ndarray, slot: Slot, v: VehicleParams,
 # ----------------------------------------------------------------------------- seed
 
 
+def _hitch_along(psi0: float, z: np.ndarray, ds: float, r: float, v: VehicleParams,
+                 direction: float) -> np.ndarray:
+    """ψ along a seed path (Euler on the shared model's ODE; enough for a seed)."""
+    psi = np.empty(z.size)
+    psi[0] = psi0
+    for k in range(z.size - 1):
+        kap = z[k] / r
+        slope = direction * (math.sin(psi[k]) + v.coupling_offset_m * direction * kap
+                             * math.cos(psi[k])) / v.trailer_wheelbase_m
+        psi[k + 1] = psi[k] + ds * (kap - slope)
+    return psi
+
+
 def _seed(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: int,
           stop: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
-    """Seed nodes (x, y, φ, z, ψ) per leg (local frame), inputs and lengths."""
+    """Seed nodes (x, y, φ, z, ψ) per leg (local frame), inputs and lengths.
+
+    The reverse leg is seeded by the way out of the slot driven forward (straight out, an
+    arc at R_min towards the side the truck came from, a line), reversed; the forward leg by
+    the Dubins path from the start to where that ends.
+    """
     r = task.min_radius_m
-    th = task.start_heading_rad
-    t = np.array([math.cos(th), math.sin(th)])
-    start = np.asarray(task.start_xy) - offset
-    side0 = float((np.asarray(task.start_xy) - [slot.x_m, slot.y_m]) @ slot.normal)
-    toward = float(t @ slot.normal)
-    straight = max(abs(side0 / toward) if abs(toward) > 0.2 else abs(side0), 1.0) + _PAST_M
-    turn = 1.0 if t[0] * slot.direction[1] - t[1] * slot.direction[0] > 0 else -1.0
-    l_f = straight + r * _TURN_RAD
-    s = np.linspace(0.0, l_f, n + 1)
-    ang = np.where(s <= straight, 0.0, (s - straight) / r)
-    phi = th + turn * ang
-    # integrate positions from the heading (simple and exact enough for a seed)
-    ds = l_f / n
-    mid = 0.5 * (phi[1:] + phi[:-1])
-    x = start[0] + np.concatenate([[0.0], np.cumsum(ds * np.cos(mid))])
-    y = start[1] + np.concatenate([[0.0], np.cumsum(ds * np.sin(mid))])
-    z = np.where(s > straight, turn * 0.95, 0.0)
-    psi = np.zeros(n + 1)
-    psi[0] = task.start_hitch_rad
-    for k in range(n):  # hitch along the seed (Euler is enough here)
-        kap = z[k] / r
-        psi[k + 1] = psi[k] + ds * (kap - (math.sin(psi[k]) + v.coupling_offset_m * kap
-                                           * math.cos(psi[k])) / v.trailer_wheelbase_m)
-    fwd = np.column_stack([x, y, phi, z, psi])
-    end_th0 = slot.heading_rad
+    t = np.array([math.cos(task.start_heading_rad), math.sin(task.start_heading_rad)])
+    turn = 1.0 if float(t @ slot.normal) > 0 else -1.0
     end_xy = stop + (v.trailer_wheelbase_m - v.coupling_offset_m) * slot.direction - offset
-    phi_r0 = phi[-1] + math.pi
-    phi_end = end_th0 + math.pi
-    phi_end = phi_r0 + math.remainder(phi_end - phi_r0, 2 * math.pi)
-    w = np.linspace(0.0, 1.0, n + 1)[:, None]
-    cusp = fwd[-1, :2]
-    rev = np.column_stack([(1 - w) * cusp + w * end_xy, (1 - w[:, 0]) * phi_r0 + w[:, 0] * phi_end,
-                           np.zeros(n + 1), (1 - w[:, 0]) * psi[-1]])
-    l_r = 1.2 * float(np.linalg.norm(end_xy - cusp))
-    return [fwd, rev], [np.zeros(n), np.zeros(n)], np.array([l_f, l_r])
+    pieces = ((_OUT_M, 0.0), (r * _TURN_RAD, turn / r), (_LINE_M, 0.0))
+    l_r = sum(p[0] for p in pieces)
+    s = np.linspace(0.0, l_r, n + 1)
+    edges = np.cumsum([0.0] + [p[0] for p in pieces])
+    kap = np.array([pieces[min(int(np.searchsorted(edges, si, side="right")) - 1, 2)][1]
+                    for si in s[:-1]] + [0.0])
+    th = slot.heading_rad + np.concatenate([[0.0], np.cumsum(kap[:-1] * (l_r / n))])
+    mid = 0.5 * (th[1:] + th[:-1])
+    x = end_xy[0] + np.concatenate([[0.0], np.cumsum(l_r / n * np.cos(mid))])
+    y = end_xy[1] + np.concatenate([[0.0], np.cumsum(l_r / n * np.sin(mid))])
+    out_psi = _hitch_along(0.0, kap * r, l_r / n, r, v, 1.0)
+    # reversed: travel heading θ0 + π, travel curvature −κ (s runs the other way)
+    rev = np.column_stack([x, y, th + math.pi, -0.95 * kap * r, out_psi])[::-1].copy()
+    cusp = (float(x[-1]), float(y[-1]), float(th[-1]))
+    path = dubins_shortest((0.0, 0.0), task.start_heading_rad, cusp[:2], cusp[2], r)
+    l_f = path.total_length
+    sf = np.linspace(0.0, l_f, n + 1)
+    poses = np.array([path.pose_at(si) for si in sf])
+    edges_f = np.cumsum([0.0, *path.lengths])
+    zf = np.array([path.curvatures[min(int(np.searchsorted(edges_f, si, side="right")) - 1, 2)]
+                   for si in sf]) * r * 0.95
+    zf[0] = task.start_curvature * r
+    zf[-1] = 0.0
+    phi = np.unwrap(poses[:, 2])
+    psi_f = _hitch_along(task.start_hitch_rad, zf, l_f / n, r, v, 1.0)
+    fwd = np.column_stack([poses[:, :2], phi, zf, psi_f])
+    rev[:, 2] = phi[-1] + math.pi + (rev[:, 2] - rev[0, 2])  # the same branch as the cusp
+    return [fwd, rev], [np.zeros(n), np.zeros(n)], np.array([max(l_f, 1.0), l_r])
 
 
 def _pieces(task: PlanTask, offset: np.ndarray) -> tuple[list[_Piece], np.ndarray]:
@@ -365,12 +382,12 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
     sig_f = settings.sharpness_per_m2
     sigmas = (sig_f, sig_f * v.forward_speed_mps / v.reverse_speed_mps)
     nodes, inputs, lengths = _seed(task, v, slot, offset, n, stop)
-    pieces, planes = _pieces(task, offset) if task.has_yard else ([], np.zeros((0, 3)))
-    n_h = _bucket(max(planes.shape[0], 1), (4, 8, 16, 32, 64))
-    planes = np.vstack([planes, np.tile([0.0, 0.0, 1e3], (n_h - planes.shape[0], 1))])
+    pieces, all_planes = _pieces(task, offset) if task.has_yard else ([], np.zeros((0, 3)))
     clearance = task.yard.clearance_m if task.yard is not None else 0.0
     corners = np.concatenate([body_corners(nodes[i], d, v) for i, d in enumerate((1.0, -1.0))])
     chosen = _near(pieces, corners, clearance + PRUNE_M) if pieces else []
+    reach = (corners.reshape(-1, 2) @ all_planes[:, :2].T - all_planes[:, 2]).max(axis=0)
+    planes = all_planes[reach >= -(clearance + PRUNE_M)]
     far = corners.reshape(-1, 2).max(axis=0) + 200.0
     start = np.array([0.0, 0.0, task.start_heading_rad, task.start_curvature * r,
                       task.start_hitch_rad])
@@ -386,9 +403,12 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
     for _ in range(_ROUNDS):
         k_obs = _bucket(max(len(chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
         n_v = _bucket(max([pieces[i].vertices.shape[0] for i in chosen] + [3]), (4, 8, 16))
+        n_h = _bucket(max(planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
         new = get_alley_ocp(n, k_obs, n_v, settings.cusp_steering == "continuous",
                             settings.max_iter, settings.solver_options, n_h)
         polys = _padded(pieces, chosen, k_obs, n_v, far)
+        padded_planes = np.vstack([planes, np.tile([0.0, 0.0, 1e3],
+                                                   (n_h - planes.shape[0], 1))])
         if w is None or new is not ocp:
             if w is not None and ocp is not None:
                 nd, ip, lg, _ = ocp.unpack(w)
@@ -398,7 +418,7 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
             w = new.pack(nodes, inputs, lengths, lines)
         ocp = new
         p = ocp.parameters(v, r, sigmas, clearance + margin, stop - offset, th_end, polys,
-                           planes)
+                           padded_planes)
         sol = ocp.solve(w, p, start, v.max_hitch_rad, end_hitch, z_max, u_max)
         iterations += sol.iterations
         if not sol.solver_success:
@@ -416,6 +436,8 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
             names = set(out.cert.blocking(task))
             chosen = chosen + [i for i, pc in enumerate(pieces)
                                if pc.name in names and i not in chosen]
+            if BOUNDARY in names:
+                planes = all_planes
         if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
             z_max *= 1.0 - 10 * _Z_MARGIN
             u_max *= 1.0 - 10 * _U_MARGIN
@@ -425,9 +447,12 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
         return _result(task, settings, best[0], best[1], False, "infeasible",
                        _failure(best[0], task), iterations, t0)
     assert sol is not None
-    near = sorted({pieces[i].name for i in chosen})
-    return _result(task, settings, None, sol, False, "infeasible",
-                   f"No alley dock with one cusp: the OCP found no feasible manoeuvre "
-                   f"({sol.return_status}) keeping {clearance:g} m from "
-                   f"{', '.join(near) or 'nothing'} within the apron; the apron may be too "
-                   f"shallow (pull-ups are not implemented).", iterations, t0)
+    near = ", ".join(sorted({pieces[i].name for i in chosen})) or "nothing"
+    if sol.return_status in _INFEASIBLE:
+        return _result(task, settings, None, sol, False, "infeasible",
+                       f"No alley dock with one cusp: IPOPT finds no manoeuvre that keeps "
+                       f"{clearance:g} m from {near} ({sol.return_status}); the apron is too "
+                       f"shallow for one cusp (pull-ups are not implemented).", iterations, t0)
+    return _result(task, settings, None, sol, False, "solver_failed",
+                   f"No alley dock with one cusp: the OCP stopped with {sol.return_status} "
+                   f"(constraints kept from {near}); nothing is certified.", iterations, t0)

@@ -173,3 +173,16 @@ def test_alley_dock_needs_vehicle_and_slot() -> None:
     res = plan(task, ALLEY)
     assert not res.success and res.status == "invalid_task"
     assert "slot" in res.reason
+
+
+def test_continuous_cusp_steering_keeps_the_curvature(
+        docked: tuple[PlanTask, PlanResult]) -> None:
+    _, at_rest = docked
+    res = plan(_task(), PlanSettings(manoeuvre="alley-dock", cusp_steering="continuous"))
+    assert res.success, res.reason
+    f, r = res.legs[0].samples, res.legs[1].samples
+    assert abs(f.curvature_per_m[-1] - r.curvature_per_m[0]) <= 1e-6
+    # the at-rest optimum steers at the cusp; continuity costs length
+    assert abs(at_rest.legs[0].samples.curvature_per_m[-1]
+               - at_rest.legs[1].samples.curvature_per_m[0]) > 1e-3
+    assert res.length_m >= 0.995 * at_rest.length_m  # a relaxation (up to local optima)
