@@ -24,6 +24,7 @@ from scenarios.loader import load
 from scenarios.schema import Scenario
 from scenarios.yard_build import build_yard
 from tracker.closed_loop import TrackResult, run
+from tracker.legs import Leg
 from tracker.nmpc import NmpcTracker
 from tracker.reference import Reference, SampledPath, Slot
 from tracker.settings import TrackerSettings
@@ -71,9 +72,23 @@ def straighten_extension(result: PlanResult) -> float | None:
     return max(0.0, float(result.legs[0].length_m) - float(result.length_m))
 
 
-def track(scenario: Scenario, path: SampledPath,
-          straighten_m: float | None = None) -> TrackResult:
-    """Drive ``path``, straighten and reverse into the slot, in closed loop on the plant.
+def tracker_legs(result: PlanResult) -> tuple[Leg, ...]:
+    """The plan's legs as the tracker's data (samples in driving order, both headings)."""
+    return tuple(Leg(direction=leg.direction, s=leg.samples.s_m, x=leg.samples.x_m,
+                     y=leg.samples.y_m, tractor_heading=leg.samples.tractor_heading_rad,
+                     trailer_heading=leg.samples.trailer_heading_rad,
+                     curvature=leg.samples.curvature_per_m) for leg in result.legs)
+
+
+def drives_legs(scenario: Scenario) -> bool:
+    """The tracker drives the plan's legs (the alley dock), not the paper's phases."""
+    return bool(scenario.planner.manoeuvre == "alley-dock")
+
+
+def track(scenario: Scenario, path: SampledPath, straighten_m: float | None = None,
+          legs: tuple[Leg, ...] = ()) -> TrackResult:
+    """Drive ``path``, straighten and reverse into the slot, in closed loop on the plant;
+    with ``legs`` (the alley dock) drive those in turn instead (``path``: the first's).
 
     ``straighten_m`` is the plan's straighten extension (:func:`straighten_extension`); the
     yard, if the scenario has one, bounds the straighten phase and is measured against.
@@ -81,7 +96,7 @@ def track(scenario: Scenario, path: SampledPath,
     params = scenario.vehicle_params()
     settings = tracker_settings(scenario)
     reference = Reference(path, slot_of(scenario), params, settings, yard=build_yard(scenario),
-                          straighten_m=straighten_m)
+                          straighten_m=straighten_m, legs=legs)
     return run(reference, tracker_for(params, settings), plant(scenario))
 
 
@@ -122,8 +137,13 @@ def run_scenario(scenario: Scenario) -> CaseOutcome:
     t1 = time.perf_counter()
     if not result.success:
         return CaseOutcome(scenario, result, None, None, t1 - t0, 0.0)
-    path = sampled_path(result)
-    tracking = track(scenario, path, straighten_extension(result))
+    if drives_legs(scenario):
+        legs = tracker_legs(result)
+        path = legs[0].path()
+        tracking = track(scenario, path, None, legs)
+    else:
+        path = sampled_path(result)
+        tracking = track(scenario, path, straighten_extension(result))
     return CaseOutcome(scenario, result, path, tracking, t1 - t0, time.perf_counter() - t1)
 
 

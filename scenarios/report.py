@@ -33,7 +33,8 @@ from vehicle.kinematics import hitch_angle, trailer_axle
 from vehicle.params import VehicleParams
 
 TRAJECTORY_COLUMNS = ("t_s", "phase", "x_m", "y_m", "tractor_heading_rad", "trailer_heading_rad",
-                      "steer_rad", "speed_mps", "steer_rate_radps", "solve_ms", "solver_status")
+                      "steer_rad", "speed_mps", "steer_rate_radps", "solve_ms", "solver_status",
+                      "leg")
 
 
 def _finite_or_none(value: Any) -> Any:
@@ -83,12 +84,18 @@ def write_trajectory(out: Path, result: TrackResult) -> Path:
                 v, rate = (float(c) for c in result.inputs[i])
                 tail: list[Any] = [result.phase[i], f"{v:.6f}", f"{rate:.6f}",
                                    f"{1e3 * float(result.solve_time_s[i]):.3f}",
-                                   result.step_status[i]]
+                                   result.step_status[i], _leg_of(result, i)]
             else:  # the final sample: nothing is applied after it
-                tail = [result.phase[-1] if n else "", "", "", "", ""]
+                tail = [result.phase[-1] if n else "", "", "", "", "",
+                        _leg_of(result, n - 1) if n else 0]
             writer.writerow([f"{t:.3f}", tail[0], f"{x:.6f}", f"{y:.6f}", f"{th0:.8f}",
                              f"{th1:.8f}", f"{delta:.8f}", *tail[1:]])
     return path
+
+
+def _leg_of(result: TrackResult, step: int) -> int:
+    """0-based leg of a step (0 when the result carries no legs)."""
+    return int(result.leg[step]) if step < result.leg.size else 0
 
 
 def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,

@@ -155,8 +155,9 @@ class Scenario(_Section):
     """The truck."""
     start: StartSpec
     """Where the forward leg starts."""
-    goal: GoalSpec
-    """Where the forward leg ends: in front of the slot, on its centre line."""
+    goal: GoalSpec | None = None
+    """Where the forward leg ends: in front of the slot, on its centre line (required by the
+    ``paper`` manoeuvre; not allowed with ``alley-dock``, where the slot defines the end)."""
     slot: SlotSpec
     """The parking slot."""
     planner: PlannerSpec = PlannerSpec()
@@ -197,12 +198,27 @@ def check_consistency(scenario: Scenario) -> list[tuple[str, str]]:
     if abs(scenario.start.hitch_deg) > v.max_hitch_deg:
         problems.append(("start.hitch_deg", f"allowed: |value| <= vehicle.max_hitch_deg = "
                                             f"{v.max_hitch_deg}"))
-    gap = math.hypot(scenario.goal.x_m - scenario.start.x_m, scenario.goal.y_m - scenario.start.y_m)
-    if gap < 1e-6:
-        problems.append(("goal", "the goal is the start position; allowed: a goal at least "
-                                 "1e-6 m away from start"))
+    problems.extend(_goal_problems(scenario))
     widest = max(v.tractor.width_m, v.trailer.width_m)
     if scenario.slot.width_m <= widest:
         problems.append(("slot.width_m", f"{scenario.slot.width_m} m does not fit the vehicle; "
                                          f"allowed: > {widest} m (the widest body)"))
     return problems
+
+
+def _goal_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """The goal is the paper manoeuvre's; the alley dock ends where the slot says."""
+    manoeuvre = scenario.planner.manoeuvre
+    goal = scenario.goal
+    if manoeuvre == "alley-dock":
+        if goal is not None:
+            return [("goal", "not allowed with planner.manoeuvre = 'alley-dock' (the slot "
+                             "defines the end); remove goal, or use planner.manoeuvre = 'paper'")]
+        return []
+    if goal is None:
+        return [("goal", f"required key is missing (planner.manoeuvre = {manoeuvre!r} drives "
+                         f"to a goal; allowed without a goal: planner.manoeuvre = 'alley-dock')")]
+    if math.hypot(goal.x_m - scenario.start.x_m, goal.y_m - scenario.start.y_m) < 1e-6:
+        return [("goal", "the goal is the start position; allowed: a goal at least "
+                         "1e-6 m away from start")]
+    return []

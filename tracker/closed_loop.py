@@ -1,4 +1,5 @@
-"""The closed loop: NMPC on measured states, the plant integrating the truth, phases in turn.
+"""The closed loop: NMPC on measured states, the plant integrating the truth, phases (or the
+plan's legs) in turn.
 
 Each control step the controller gets the plant's *measurement* (never the true state), the
 reference window of the current phase and the speed it applied last; the returned input is
@@ -17,6 +18,7 @@ from typing import Any, Protocol
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
+from tracker.legs import LegPhase, leg_phase
 from tracker.metrics import TrackMetrics, compute_metrics, thin_by_distance
 from tracker.nmpc import StepResult
 from tracker.reference import PhaseReference, Reference, RefWindow
@@ -102,6 +104,9 @@ class TrackResult:
     """Certified clearance of the driven motion to the yard (None: no yard)."""
     straighten_room_m: float = math.nan
     """Room the yard left for straightening along the slot line [m] (NaN: not driven)."""
+    leg: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    """(n,) 0-based leg of each step: the reference's legs in order, or for the paper's
+    phases 0 (forward, straighten) and 1 (reverse)."""
 
     @property
     def success(self) -> bool:
@@ -121,7 +126,10 @@ def parked_checks(final_state: np.ndarray, reference: Reference, clearance: floa
     """The independent "parked" checks of the final true state against the tolerances.
 
     With a yard, ``no_contact`` also requires that the driven motion never touched an
-    obstacle or left the boundary (certified between samples, not only at them).
+    obstacle or left the boundary (certified between samples, not only at them). A reference
+    with legs (the alley dock) swings the trailer into the slot across the lines that extend
+    its side walls into the apron, so there the yard's obstacles alone judge contact: the
+    swept envelope's clearance to the slot's side walls is a check only without a yard.
     """
     tol = settings.tolerances
     slot = reference.slot
@@ -133,8 +141,9 @@ def parked_checks(final_state: np.ndarray, reference: Reference, clearance: floa
         "heading": abs(math.degrees(heading_err)) <= tol.heading_deg,
         "stop": abs(stop_err) <= tol.stop_m,
         "hitch": abs(math.degrees(float(hitch_angle(final_state)))) <= tol.hitch_deg,
-        "clearance": math.isnan(clearance) or clearance > tol.clearance_m,
     }
+    if not (reference.legs and yard_clearance is not None):
+        checks["clearance"] = math.isnan(clearance) or clearance > tol.clearance_m
     if yard_clearance is not None:
         checks["no_contact"] = not yard_clearance.contact
     return checks
@@ -151,9 +160,12 @@ class _Recorder:
         self.iterations: list[int] = []
         self.solve_time: list[float] = []
         self.fallback: list[bool] = []
+        self.leg: list[int] = []
+        self.current_leg = 0
 
     def add(self, u: np.ndarray, phase: str, status: str, iterations: int, solve_time: float,
             fallback: bool, t: float, x_true: np.ndarray, x_meas: np.ndarray) -> None:
+        self.leg.append(self.current_leg)
         self.inputs.append(u.copy())
         self.phase.append(phase)
         self.status.append(status)
@@ -179,7 +191,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         The simulated truck; the controller sees only ``plant.measure()``.
     phases
         The phases to drive, in order (default all three; e.g. ``("forward",)`` for the
-        forward leg alone).
+        forward leg alone). Ignored when the reference has legs: then every leg is driven.
     envelope
         Compute the swept envelope and its clearance to the slot walls.
 
@@ -192,6 +204,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         if name not in PHASES:
             raise ValueError(f"phases must be drawn from {', '.join(map(repr, PHASES))}; "
                              f"got {name!r}")
+    stages = _stages(reference, phases)
     s = controller.settings
     dt, N = controller.dt, controller.N
     controller.reset()
@@ -221,8 +234,10 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
             v = math.copysign(max(0.0, abs(v_prev) - accel * dt), v_prev)
             apply(np.array([v, 0.0]), "braking", None)
 
-    for name in phases:
-        ref: PhaseReference = reference.phase(name, x_meas)
+    for name, leg_index in stages:
+        rec.current_leg = leg_index
+        ref: PhaseReference | LegPhase = (reference.phase(name, x_meas) if not reference.legs
+                                          else leg_phase(reference, leg_index, x_meas))
         tau, braked = 0.0, False
         while True:
             if t >= s.max_time_s - 1e-9:
@@ -239,15 +254,17 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                 break
             apply(sr.u, name, sr)
             tau += dt
-            if name == "straighten" and not braked and _lined_up(x_meas, reference, s):
+            if isinstance(ref, PhaseReference) and name == "straighten" and not braked \
+                    and _lined_up(x_meas, reference, s):
                 ref, braked = ref.braked_at(tau, reference.accel), True
             if name == "straighten" and _at_room_end(x_meas, v_prev, reference, dt):
                 brake()  # the controller may run ahead of its reference: never past the room
                 braked = braked or _lined_up(x_meas, reference, s)
                 phase_end[name] = len(rec.t) - 1
                 break
-            more = (reference.straighten_more(ref) if name == "straighten" and not braked
-                    and tau >= ref.duration - 1e-9 else None)
+            more = (reference.straighten_more(ref) if isinstance(ref, PhaseReference)
+                    and name == "straighten" and not braked and tau >= ref.duration - 1e-9
+                    else None)
             if more is not None:  # not yet lined up at the plan's cusp: use the allowance
                 ref = more
             if tau >= ref.duration - 1e-9:
@@ -257,7 +274,8 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                         brake()
                     phase_end[name] = len(rec.t) - 1
                     break
-        if not status and name == "straighten" and not braked and reference.yard is not None:
+        if (not status and isinstance(ref, PhaseReference) and name == "straighten"
+                and not braked and reference.yard is not None):
             status, reason = "not_straightened", _straighten_shortfall(x_meas, reference, ref)
         if status:
             break
@@ -276,7 +294,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                            yard_clearance)
     parked = all(checks.values()) and "reverse" in phase_end
     if not status:
-        if "reverse" not in phases:
+        if "reverse" not in [name for name, _ in stages]:
             status = "not_parked"
             reason = f"phases {phases} driven; the reverse leg was not part of the run"
         elif parked:
@@ -294,7 +312,16 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                        fallback=np.array(rec.fallback, dtype=bool), phase_end=phase_end,
                        metrics=metrics, status=status, reason=reason, parked=parked,
                        checks=checks, envelope=env, clearance=yard_clearance,
-                       straighten_room_m=reference.straighten_room_m)
+                       straighten_room_m=reference.straighten_room_m,
+                       leg=np.array(rec.leg, dtype=int))
+
+
+def _stages(reference: Reference, phases: tuple[str, ...]) -> list[tuple[str, int]]:
+    """(phase name, leg index) to drive in order: the reference's legs, else the phases
+    (the paper's forward leg includes straightening; reverse is its second leg)."""
+    if reference.legs:
+        return [(leg.direction, i) for i, leg in enumerate(reference.legs)]
+    return [(name, 1 if name == "reverse" else 0) for name in phases]
 
 
 def _driven_clearance(states: np.ndarray, inputs: np.ndarray, dt: float, reference: Reference,

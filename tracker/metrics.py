@@ -57,7 +57,8 @@ class TrackMetrics:
     straighten_end_hitch_deg: float
     """Hitch angle when straightening ended (at rest, before reversing)."""
     reverse_max_lateral_m: float
-    """Reverse leg: max |lateral offset| of the trailer axle from the slot line."""
+    """Reverse leg: max |lateral offset| of the trailer axle from the slot line (with legs:
+    from the planned trailer-axle path of the reverse legs)."""
     final_lateral_error_m: float
     """At the end: trailer axle's signed lateral offset from the slot centre line."""
     final_heading_error_deg: float
@@ -150,7 +151,7 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
                         if "straighten" in phase_end else math.nan)
     rev = np.flatnonzero(phases == "reverse")
     axle = trailer_axle(states, lengths)
-    rev_lat = np.abs(slot.lateral(axle[rev + 1])) if rev.size else np.zeros(0)
+    rev_lat = _reverse_lateral(axle[rev + 1], reference) if rev.size else np.zeros(0)
     final = states[-1]
     final_axle = axle[-1]
     rear_station = float(slot.station(final_axle)) - reference.params.trailer.rear_overhang_m
@@ -179,6 +180,16 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
         fallbacks=int(np.sum(fallbacks)),
         min_wall_clearance_m=float(clearance),
     )
+
+
+def _reverse_lateral(axle: np.ndarray, reference: Reference) -> np.ndarray:
+    """Distance of the trailer axle from where it should be while reversing: the slot line,
+    or with legs the planned trailer-axle path of the reverse legs."""
+    if not reference.legs:
+        return np.asarray(np.abs(reference.slot.lateral(axle)))
+    planned = [trailer_axle(leg.states(leg.s), reference.lengths) for leg in reference.legs
+               if leg.direction == "reverse"]
+    return np.min([point_to_polyline_distance(axle, p) for p in planned], axis=0)
 
 
 def _wrap(angle: float) -> float:

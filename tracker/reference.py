@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from vehicle.kinematics import trailer_axle
 from vehicle.params import VehicleParams
 from vehicle.yard import Slot as YardSlot
 from vehicle.yard import Yard
+
+if TYPE_CHECKING:
+    from tracker.legs import Leg
 
 _FINE_DS_M = 0.05
 
@@ -388,11 +391,18 @@ class Reference:
         The plan's straighten extension beyond the path's end (what the trailer needs, from
         the hitch ODE). Straightening then ends at most ``straighten_allowance_m`` beyond it;
         ``None``: at most ``straighten_max_distance_m`` (the cap in any case).
+    legs
+        A manoeuvre with cusps (the alley dock): the legs to drive in order instead of the
+        three phases (:mod:`tracker.legs`); ``path`` is then the first leg's path. Empty:
+        the paper's phases.
     """
 
     def __init__(self, path: SampledPath, slot: Slot, params: VehicleParams,
                  settings: TrackerSettings | None = None, yard: Yard | None = None,
-                 straighten_m: float | None = None) -> None:
+                 straighten_m: float | None = None, legs: tuple[Leg, ...] = ()) -> None:
+        self.legs = tuple(legs)
+        if self.legs and self.legs[-1].direction != "reverse":
+            raise ValueError("Reference.legs must end with a reverse leg (into the slot)")
         self.settings = settings or TrackerSettings()
         self.params = params
         self.slot = slot
