@@ -38,6 +38,12 @@ def _add_scenario_arguments(parser: argparse.ArgumentParser, optional: bool = Tr
                         metavar="KEY=VALUE", help="override a value, e.g. start.heading_deg=17")
 
 
+def _cmd_apron(args: argparse.Namespace) -> int:
+    from scenarios import apron_cmd
+
+    return apron_cmd.run(args)
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     for name in bundled_names():
         print(f"{name:24s} {load(name).description.splitlines()[0][:90]}")
@@ -200,6 +206,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_arguments(p)
     plan_cmd.add_arguments(p)
     p.set_defaults(func=_cmd_plan)
+
+    from scenarios import apron_cmd
+
+    p = sub.add_parser("apron", help="the smallest apron depth at which the alley dock plans "
+                                     "certified, beside the paper manoeuvre and the rule of "
+                                     "thumb; exit 1 when none up to the limit works")
+    _add_scenario_arguments(p)
+    apron_cmd.add_arguments(p)
+    p.set_defaults(func=_cmd_apron)
 
     p = sub.add_parser("paper", help="re-evaluate the paper's schemes beside its numbers")
     paper_cmd.add_arguments(p)

@@ -121,9 +121,13 @@ class TrackResult:
 
 
 def parked_checks(final_state: np.ndarray, reference: Reference, clearance: float,
-                  settings: TrackerSettings,
-                  yard_clearance: ClearanceReport | None = None) -> dict[str, bool]:
+                  settings: TrackerSettings, yard_clearance: ClearanceReport | None = None,
+                  true_lengths: Any = None) -> dict[str, bool]:
     """The independent "parked" checks of the final true state against the tolerances.
+
+    The trailer axle is placed with ``true_lengths`` (L0, a, L1) — the real vehicle's, which
+    the controller may not know (model mismatch) — so a trailer longer than the model stops
+    where it really is; None: the model's lengths.
 
     With a yard, ``no_contact`` also requires that the driven motion never touched an
     obstacle or left the boundary (certified between samples, not only at them). A reference
@@ -133,7 +137,7 @@ def parked_checks(final_state: np.ndarray, reference: Reference, clearance: floa
     """
     tol = settings.tolerances
     slot = reference.slot
-    axle = trailer_axle(final_state, reference.lengths)
+    axle = trailer_axle(final_state, reference.lengths if true_lengths is None else true_lengths)
     heading_err = (final_state[3] - slot.heading_rad + math.pi) % (2 * math.pi) - math.pi
     stop_err = float(slot.station(axle)) - reference.stop_station
     checks = {
@@ -280,6 +284,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         if status:
             break
     states = np.array(rec.state)
+    true_lengths = getattr(plant, "true_params", reference.params).lengths
     env = None
     if envelope:
         idx = thin_by_distance(states, reference.lengths)
@@ -288,10 +293,10 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
     phase_arr = np.array(rec.phase, dtype=object).astype(str)
     metrics = compute_metrics(np.array(rec.t), states, inputs, phase_arr,
                               np.array(rec.solve_time), np.array(rec.fallback, dtype=bool),
-                              reference, phase_end, env)
+                              reference, phase_end, env, true_lengths)
     yard_clearance = _driven_clearance(states, inputs, dt, reference, plant)
     checks = parked_checks(states[-1], reference, metrics.min_wall_clearance_m, s,
-                           yard_clearance)
+                           yard_clearance, true_lengths)
     parked = all(checks.values()) and "reverse" in phase_end
     if not status:
         if "reverse" not in [name for name, _ in stages]:

@@ -116,7 +116,8 @@ def thin_by_distance(states: np.ndarray, lengths: Any, spacing_m: float = 0.2) -
 
 def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phases: np.ndarray,
                     solve_times: np.ndarray, fallbacks: np.ndarray, reference: Reference,
-                    phase_end: dict[str, int], envelope: BaseGeometry | None) -> TrackMetrics:
+                    phase_end: dict[str, int], envelope: BaseGeometry | None,
+                    true_lengths: Any = None) -> TrackMetrics:
     """Metrics of a run.
 
     Parameters
@@ -131,6 +132,9 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
         Index into ``states`` at which each finished phase ended.
     envelope
         Swept envelope of the run (None: clearance NaN).
+    true_lengths
+        (L0, a, L1) of the true vehicle (the plant's): the final pose errors are those of
+        the real trailer axle. None: the model's.
     """
     del t  # the metrics are per sample; times are kept in the signature for clarity
     lengths = reference.lengths
@@ -153,7 +157,8 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
     axle = trailer_axle(states, lengths)
     rev_lat = _reverse_lateral(axle[rev + 1], reference) if rev.size else np.zeros(0)
     final = states[-1]
-    final_axle = axle[-1]
+    final_axle = trailer_axle(states[-1], reference.lengths if true_lengths is None
+                              else true_lengths)
     rear_station = float(slot.station(final_axle)) - reference.params.trailer.rear_overhang_m
     stop_station = reference.stop_station - reference.params.trailer.rear_overhang_m
     times_ms = np.asarray(solve_times, dtype=float) * 1e3

@@ -1,0 +1,98 @@
+"""Legs in the tracker: validation, the reverse leg's trailer reference, cusps, parked checks
+with the true vehicle's geometry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.tracker.conftest import straight_path
+from tracker.closed_loop import parked_checks
+from tracker.legs import Leg, leg_phase
+from tracker.reference import Reference, Slot
+from tracker.settings import TrackerSettings
+from vehicle.kinematics import trailer_axle
+from vehicle.params import VehicleParams
+
+
+def _arc_leg(direction: str, length: float = 10.0, radius: float = 20.0) -> Leg:
+    """A leg on a left circle: the tractor heading turns with s (against travel reversing)."""
+    s = np.arange(0.0, length + 1e-9, 0.1)
+    sign = 1.0 if direction == "forward" else -1.0
+    tractor = s / radius
+    # d(x, y)/ds = sign * (cos θ0, sin θ0): reversing, the axle moves against the heading.
+    x = sign * radius * np.sin(tractor)
+    y = sign * radius * (1 - np.cos(tractor))
+    trailer = tractor - 0.2
+    return Leg(direction=direction, s=s, x=x, y=y, tractor_heading=tractor,
+               trailer_heading=trailer, curvature=np.full(s.size, 1.0 / radius))
+
+
+def test_leg_rejects_bad_direction_and_samples() -> None:
+    good = _arc_leg("forward")
+    with pytest.raises(ValueError, match=r"Leg\.direction must be one of 'forward', 'reverse'"):
+        Leg("sideways", good.s, good.x, good.y, good.tractor_heading, good.trailer_heading,
+            good.curvature)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Leg("forward", good.s[::-1], good.x, good.y, good.tractor_heading,
+            good.trailer_heading, good.curvature)
+    with pytest.raises(ValueError, match=r"Leg\.x has 3 samples"):
+        Leg("forward", good.s, good.x[:3], good.y, good.tractor_heading,
+            good.trailer_heading, good.curvature)
+
+
+def test_reverse_leg_window_tracks_the_planned_trailer_axle() -> None:
+    params = VehicleParams()
+    leg = _arc_leg("reverse")
+    ref = Reference(leg.path(), Slot(), params, TrackerSettings(), legs=(leg,))
+    state = np.array([leg.x[0], leg.y[0], leg.tractor_heading[0], leg.trailer_heading[0],
+                      0.0])
+    phase = leg_phase(ref, 0, state)
+    assert phase.phase == "reverse" and phase.direction == -1
+    # The dwell: it steers at rest to the leg's start curvature before moving.
+    assert phase.profile.t[1] == pytest.approx(
+        math.atan(params.lengths[0] / 20.0) / (0.5 * params.max_steer_rate_radps))
+    win = phase.window(phase.duration / 2, 30, 0.1)
+    assert np.all(win.speed <= 0.0) and np.any(win.speed < 0.0)
+    planned = np.column_stack([win.tractor, win.trailer[:, 2], np.zeros(31)])
+    np.testing.assert_allclose(win.trailer[:, :2], trailer_axle(planned, ref.lengths),
+                               atol=1e-12)
+    np.testing.assert_allclose(win.hitch, 0.2, atol=1e-9)
+    np.testing.assert_allclose(win.steer, math.atan(params.lengths[0] / 20.0), atol=1e-12)
+    # Its tracked points lie on the leg's samples.
+    x, y = np.interp(phase.profile.distance, leg.s, leg.x), np.interp(
+        phase.profile.distance, leg.s, leg.y)
+    assert (phase.end["x"], phase.end["y"]) == pytest.approx((x, y))
+
+
+def test_reference_legs_must_end_reversing() -> None:
+    leg = _arc_leg("forward")
+    with pytest.raises(ValueError, match="must end with a reverse leg"):
+        Reference(leg.path(), Slot(), VehicleParams(), legs=(leg,))
+
+
+def test_reverse_leg_path_heading_is_the_travel_direction() -> None:
+    leg = _arc_leg("reverse")
+    path = leg.path()
+    step = np.diff(np.column_stack([path.x, path.y]), axis=0)
+    travel = np.arctan2(step[:, 1], step[:, 0])
+    np.testing.assert_allclose(np.angle(np.exp(1j * (travel - path.heading[:-1]))), 0.0,
+                               atol=0.01)
+
+
+def test_parked_checks_place_the_trailer_with_the_true_lengths() -> None:
+    params = VehicleParams()
+    slot = Slot(0.0, 0.0, 90.0, 3.6, 16.0)
+    ref = Reference(straight_path(0.0, 20.0, 90.0, 10.0), slot, params)
+    L0, a, L1 = params.lengths
+    # The model's trailer axle exactly at the stop, lined up in the slot.
+    y = ref.stop_station + (L1 - a)
+    final = np.array([0.0, y, math.pi / 2, math.pi / 2, 0.0])
+    model = parked_checks(final, ref, math.nan, ref.settings)
+    assert model["stop"] and model["lateral"] and model["heading"]
+    longer = parked_checks(final, ref, math.nan, ref.settings,
+                           true_lengths=(L0, a, 1.1 * L1))
+    assert not longer["stop"], "a 10 % longer trailer ends 0.1 L1 deeper than the model says"
+    assert longer["lateral"] and longer["heading"]
