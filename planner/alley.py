@@ -54,7 +54,7 @@ from vehicle.yard import BOUNDARY, Slot
 __all__ = ["ALLEY_INTERVALS", "END_POS_TOL_M", "PRUNE_M", "AlleyEnd", "alley_end_errors",
            "plan_alley"]
 
-ALLEY_INTERVALS = 48
+ALLEY_INTERVALS = 32
 """Arc-length intervals per leg of the planner's OCP."""
 PRUNE_M = 6.0
 """Pieces farther than this beyond the clearance from the seed's bodies are not constrained
@@ -418,7 +418,7 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
             w = new.pack(nodes, inputs, lengths, lines)
         ocp = new
         p = ocp.parameters(v, r, sigmas, clearance + margin, stop - offset, th_end, polys,
-                           padded_planes)
+                           padded_planes, settings.weights.length, settings.weights.smoothness)
         sol = ocp.solve(w, p, start, v.max_hitch_rad, end_hitch, z_max, u_max)
         iterations += sol.iterations
         if not sol.solver_success:

@@ -42,7 +42,8 @@ __all__ = ["AlleyOcp", "AlleySolution", "body_corners", "get_alley_ocp"]
 
 _NX = 5  # x, y, φ, z, ψ
 _SCALARS = ("radius", "sig_f", "sig_r", "L0", "a", "L1", "tr_rear", "tr_front", "tr_half",
-            "tl_rear", "tl_front", "tl_half", "req", "ax", "ay", "th_end", "w_smooth")
+            "tl_rear", "tl_front", "tl_half", "req", "ax", "ay", "th_end", "w_smooth",
+            "w_length")
 _Q = {name: i for i, name in enumerate(_SCALARS)}
 LEG_DIRECTIONS = (1.0, -1.0)
 
@@ -164,8 +165,10 @@ class AlleyOcp:
                for i in range(2)]
         g += col
         self.n_col = sum(int(c.numel()) for c in col)
-        cost = (total[0] + total[1]
-                + q["w_smooth"] * sum(total[i] / n * ca.sumsqr(big_u[i]) for i in range(2)))
+        # J = w_length·L + w_smooth·∫(dκ/ds)² ds, as in the open-plane OCP (units 1/m³)
+        cost = (q["w_length"] * (total[0] + total[1])
+                + q["w_smooth"] * sum(total[i] / n * sig**2 * ca.sumsqr(big_u[i])
+                                      for i, sig in enumerate((q["sig_f"], q["sig_r"]))))
         w = ca.vertcat(*[ca.vec(x) for x in big_x], *big_u, total, *[ca.vec(s) for s in lines])
         self.n_w = int(w.numel())
         opts: dict[str, Any] = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
@@ -232,7 +235,7 @@ class AlleyOcp:
 
     def parameters(self, vehicle: VehicleParams, radius: float, sigmas: tuple[float, float],
                    req: float, axle_end: np.ndarray, heading_end: float,
-                   polygons: np.ndarray, planes: np.ndarray,
+                   polygons: np.ndarray, planes: np.ndarray, w_length: float = 1.0,
                    w_smooth: float = 1.0) -> np.ndarray:
         """The parameter vector; ``polygons`` ``(K, V, 2)`` and ``planes`` ``(H, 3)``
         (unit normal, offset) in the OCP's frame."""
@@ -246,7 +249,7 @@ class AlleyOcp:
                 "tl_rear": vehicle.trailer.rear_overhang_m, "tl_front": vehicle.trailer.front_m,
                 "tl_half": vehicle.trailer.width_m / 2, "req": req,
                 "ax": float(axle_end[0]), "ay": float(axle_end[1]), "th_end": heading_end,
-                "w_smooth": w_smooth}
+                "w_smooth": w_smooth, "w_length": w_length}
         for name, v in vals.items():
             p[_Q[name]] = v
         p[len(_SCALARS):len(_SCALARS) + kv] = np.asarray(polygons, dtype=float).reshape(-1)
