@@ -12,8 +12,16 @@ is half-planes (apron wall, apron sides, slot back) plus two rectangles that sta
 face beside the stall row. Bounds: |κ| <= 1/R_min, |dκ/ds| <= δ̇_max / (L0 v) with each leg's
 speed, |ψ| <= ψ_max, the start at rest with its steering, the end with the trailer axle at
 the stop position, the trailer along the slot and |ψ| <= end_hitch_deg. The steering may jump
-at the cusp (at rest). The result is checked with :func:`vehicle.clearance.certify_path_clearance`
-on a dense re-integration, so its length is a valid comparison only when that check passes.
+at the cusp (at rest). The result is re-integrated densely from its inputs and checked with
+:func:`vehicle.clearance.certify_path_clearance`. The reference keeps the clearance at its
+nodes only, so between them the dense check may find a few millimetres less (printed, and
+``ok`` is then False): it is a slight relaxation of the certified problem, its length a
+little *below* the certified optimum, and the printed ratio planner / reference an upper bound
+on the planner's gap.
+
+The planner (:func:`planner.plan` with ``manoeuvre="alley-dock"``) runs ``--repeats`` times
+on the same task, each from scratch: only its built solver is reused, built by a first plan
+of the mirrored task. Its median wall and CPU times are printed beside the reference's.
 
     python benchmarks/bench_alley.py [--nodes N] [--repeats K] [--json PATH] [--apron-bisect]
 """

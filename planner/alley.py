@@ -26,6 +26,21 @@ Flow (:func:`plan_alley`):
    curvature/sharpness margins shrunk) and re-solves warm, a few rounds. What still fails is
    ``infeasible`` (or ``solver_failed``) with the reason, never a silent success.
 
+Why one OCP over both legs: the cusp pose is the decision that matters (where to stop, how
+far the tractor has swung away, the trailer's angle there), and it is only good in view of
+the reverse leg, so both legs and the cusp are solved together; the objective is the total
+length plus the open-plane OCP's small ``∫(dκ/ds)² ds`` term. Boundary edges that support
+the drivable area (the apron's wall and sides, the slot's back) are fixed half-planes, exact
+there and cheaper than separating lines; the other edges (the dock face beside the stall row)
+are segments with separating lines.
+
+``PlanResult`` of an alley dock: ``legs`` (forward, reverse; :class:`planner.legs.Leg`),
+``curve`` the forward leg's chain, ``length_m`` the *total* of both legs,
+``min_radius_m``/``max_sharpness_per_m2`` the certified worst over both legs, ``violations``
+per leg (``forward.*``, ``reverse.*``) plus ``cusp_steering`` (the jump of κ0 at the cusp),
+``end_position``, ``end_trailer_heading``, ``end_hitch``; ``lower_bound_length_m`` and
+``length_ratio`` are NaN (no Dubins bound for a manoeuvre with a cusp).
+
 Only the one-cusp manoeuvre (two legs) is implemented; ``max_legs > 2`` is accepted but a
 failed one-cusp plan is reported as such (pull-ups are not tried).
 """
