@@ -38,6 +38,9 @@ TOLERANCE_M = 0.25
 """Bisection stops when the bracket is at most this wide [m]."""
 DEFAULT_LIMIT_M = 60.0
 """Deepest apron tried unless ``--limit-m`` says otherwise [m]."""
+PAPER_PROBE_DEPTH_M = 150.0
+"""The paper manoeuvre is planned in an apron at least this deep (its reach is measured, so
+the apron only must not get in its way)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,7 +116,21 @@ def _probe(source: str, overrides: tuple[str, ...], depth: float, manoeuvre: Man
 
 
 def _task(scenario: Scenario, manoeuvre: Manoeuvre) -> tuple[PlanTask, PlanSettings]:
-    return plan_task(scenario), dataclasses.replace(plan_settings(scenario), manoeuvre=manoeuvre)
+    task = plan_task(scenario)
+    if manoeuvre == "paper" and scenario.goal is None:
+        task = dataclasses.replace(task, goal_xy=_paper_goal(scenario))
+    return task, dataclasses.replace(plan_settings(scenario), manoeuvre=manoeuvre)
+
+
+def _paper_goal(scenario: Scenario) -> tuple[float, float]:
+    """A goal for the paper manoeuvre when the scenario has none (an alley-dock scenario): on
+    the slot line, one R_min farther out than the start — where a quarter turn from a start
+    parallel to the dock face meets the line."""
+    sl, st = scenario.slot, scenario.start
+    h = math.radians(sl.heading_deg)
+    station = (st.x_m - sl.x_m) * math.cos(h) + (st.y_m - sl.y_m) * math.sin(h)
+    out = station + scenario.planner.min_radius_m
+    return sl.x_m + out * math.cos(h), sl.y_m + out * math.sin(h)
 
 
 def bisect_depth(probe: Callable[[float], Probe], low: float, high: float,
@@ -137,9 +154,11 @@ def bisect_depth(probe: Callable[[float], Probe], low: float, high: float,
 def paper_depth_m(source: str, overrides: tuple[str, ...], limit: float) -> tuple[float | None,
                                                                                   Probe]:
     """Apron the paper manoeuvre needs: its certified plan (legs: forward with straightening,
-    straight reverse) at the limit depth, its farthest body point in front of the entrance
-    line plus the yard's clearance. None when it does not plan."""
-    pr = _probe(source, overrides, limit, "paper")
+    straight reverse) in an apron of max(limit, :data:`PAPER_PROBE_DEPTH_M`), its farthest
+    body point in front of the entrance
+    line plus the yard's clearance. None when it does not plan. Without a goal in the
+    scenario the forward leg ends on the slot line one R_min beyond the start's station."""
+    pr = _probe(source, overrides, max(limit, PAPER_PROBE_DEPTH_M), "paper")
     if not pr.ok or pr.result is None or pr.scenario is None or not pr.result.legs:
         return None, pr
     scenario = pr.scenario
@@ -223,8 +242,8 @@ def _print_summary(summary: dict[str, Any], limit: float, failed: Probe | None,
     else:
         print(f"alley dock minimum apron  {minimum:.2f} m (to {TOLERANCE_M} m)")
     if paper is None:
-        print(f"paper manoeuvre           does not plan at {limit:g} m: {paper_probe.status}: "
-              f"{paper_probe.reason}")
+        print(f"paper manoeuvre           does not plan at {paper_probe.apron_depth_m:g} m: "
+              f"{paper_probe.status}: {paper_probe.reason}")
     else:
         print(f"paper manoeuvre needs     {paper:.2f} m (farthest body + clearance)")
     print(f"rule of thumb             {summary['rule_of_thumb_m']:.2f} m "

@@ -97,7 +97,8 @@ def track(scenario: Scenario, path: SampledPath, straighten_m: float | None = No
     settings = tracker_settings(scenario)
     reference = Reference(path, slot_of(scenario), params, settings, yard=build_yard(scenario),
                           straighten_m=straighten_m, legs=legs)
-    return run(reference, tracker_for(params, settings), plant(scenario))
+    controller = tracker_for(params, settings.for_legs() if legs else settings)
+    return run(reference, controller, plant(scenario))
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ value comes from a fixed set, lists the allowed values.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -138,6 +139,16 @@ def _reverse_weights() -> PhaseWeights:
     )
 
 
+def _reverse_leg_weights() -> PhaseWeights:
+    # A curved reverse leg: the planned hitch is the model's; a trailer of another length
+    # needs another hitch on the same trailer path, so along the horizon only the trailer's
+    # pose is weighed and the model picks the hitch; the terminal weights (the reverse
+    # phase's) still ask for the planned hitch and steering at the horizon's end.
+    rev = _reverse_weights()
+    return PhaseWeights(Q_p=dataclasses.replace(rev.Q_p, hitch=0.0, steer=0.0), R_p=rev.R_p,
+                        Q_t=rev.Q_t, R_t=rev.R_t)
+
+
 @dataclass(frozen=True)
 class TrackerWeights:
     """Weights per phase of the manoeuvre."""
@@ -148,6 +159,9 @@ class TrackerWeights:
     """Straightening: the tractor drives on along the slot line, the trailer lines up."""
     reverse: PhaseWeights = field(default_factory=_reverse_weights)
     """Reverse: the trailer axle follows the slot line into the slot."""
+    reverse_leg: PhaseWeights = field(default_factory=_reverse_leg_weights)
+    """Reverse legs of a manoeuvre with cusps (the alley dock): the trailer axle follows
+    the plan's curved trailer path (:meth:`TrackerSettings.for_legs`)."""
 
     def for_phase(self, phase: str) -> PhaseWeights:
         """The weights of ``phase`` (one of :data:`PHASES`)."""
@@ -275,6 +289,12 @@ class TrackerSettings:
                              f"got {type(self.solver_options).__name__}")
         # Frozen means frozen: a read-only copy, so callers cannot mutate it afterwards.
         object.__setattr__(self, "solver_options", MappingProxyType(dict(self.solver_options)))
+
+    def for_legs(self) -> TrackerSettings:
+        """The controller's settings for a manoeuvre driven as legs: its reverse phase
+        weighted by :attr:`TrackerWeights.reverse_leg` (the paper's phases keep theirs)."""
+        w = self.weights
+        return dataclasses.replace(self, weights=dataclasses.replace(w, reverse=w.reverse_leg))
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

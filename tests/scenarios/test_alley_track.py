@@ -1,0 +1,62 @@
+"""``semipark track dock-alley``: the alley dock in closed loop, legs in trajectory.csv, and the
+goal rules of the two manoeuvres."""
+
+from __future__ import annotations
+
+import csv
+import json
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from scenarios.cli import main
+
+ALLEY_YAML = (resources.files("scenarios") / "library" / "dock-alley.yaml").read_text(
+    encoding="utf-8")
+
+
+def test_track_dock_alley_parks_and_writes_legs(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    summary_path = tmp_path / "s.json"
+    assert main(["track", "dock-alley", "--out", str(tmp_path), "--json",
+                 str(summary_path)]) == 0
+    assert "status   parked" in capsys.readouterr().out
+    summary = json.loads(summary_path.read_text())
+    tracking = summary["tracking"]
+    assert summary["parked"] is True and tracking["checks"]["no_contact"] is True
+    assert abs(tracking["final_lateral_error_m"]) <= 0.05
+    assert abs(tracking["final_heading_error_deg"]) <= 0.3
+    assert tracking["min_clearance_m"] >= 0.15
+    assert [leg["direction"] for leg in summary["plan"]["legs"]] == ["forward", "reverse"]
+    with (tmp_path / "trajectory.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    legs = [int(r["leg"]) for r in rows]
+    assert legs == sorted(legs) and set(legs) == {0, 1}
+    assert {r["phase"] for r in rows if r["leg"] == "0"} == {"forward"}
+    assert {r["phase"] for r in rows if r["leg"] == "1"} == {"reverse"}
+    # At the cusp the truck stood still before reversing.
+    cusp = next(i for i, r in enumerate(rows) if r["leg"] == "1")
+    assert abs(float(rows[cusp - 1]["speed_mps"])) <= 0.01
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "case.yaml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_alley_dock_with_a_goal_is_rejected(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    text = ALLEY_YAML + "goal: {x_m: 0.0, y_m: 30.0, heading_deg: 90.0}\n"
+    assert main(["check", str(_write(tmp_path, text))]) == 2
+    err = capsys.readouterr().err
+    assert "goal" in err and "not allowed with planner.manoeuvre = 'alley-dock'" in err
+
+
+def test_paper_manoeuvre_without_a_goal_is_rejected(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    text = ALLEY_YAML.replace("manoeuvre: alley-dock", "manoeuvre: paper")
+    assert main(["check", str(_write(tmp_path, text))]) == 2
+    err = capsys.readouterr().err
+    assert "goal" in err and "required key is missing" in err and "alley-dock" in err
