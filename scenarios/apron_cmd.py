@@ -41,6 +41,10 @@ DEFAULT_LIMIT_M = 60.0
 PAPER_PROBE_DEPTH_M = 150.0
 """The paper manoeuvre is planned in an apron at least this deep (its reach is measured, so
 the apron only must not get in its way)."""
+PAPER_STOP_MARGIN_M = 1.3
+"""Least stop margin of the paper probe: its straight reverse is certified with the
+straightened trailer's heading tolerance, which a trailer stopping close to the back wall
+cannot keep clear (as in ``paper-yard``); where it stops does not change its reach in front."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -155,10 +159,12 @@ def paper_depth_m(source: str, overrides: tuple[str, ...], limit: float) -> tupl
                                                                                   Probe]:
     """Apron the paper manoeuvre needs: its certified plan (legs: forward with straightening,
     straight reverse) in an apron of max(limit, :data:`PAPER_PROBE_DEPTH_M`), its farthest
-    body point in front of the entrance
-    line plus the yard's clearance. None when it does not plan. Without a goal in the
+    body point in front of the entrance line plus the yard's clearance (stopping at least
+    :data:`PAPER_STOP_MARGIN_M` before the back wall). None when it does not plan. Without a goal in the
     scenario the forward leg ends on the slot line one R_min beyond the start's station."""
-    pr = _probe(source, overrides, max(limit, PAPER_PROBE_DEPTH_M), "paper")
+    margin = max(load(source, overrides).tracker.stop_margin_m, PAPER_STOP_MARGIN_M)
+    pr = _probe(source, (*overrides, f"tracker.stop_margin_m={margin}"),
+                max(limit, PAPER_PROBE_DEPTH_M), "paper")
     if not pr.ok or pr.result is None or pr.scenario is None or not pr.result.legs:
         return None, pr
     scenario = pr.scenario
