@@ -160,8 +160,9 @@ def paper_depth_m(source: str, overrides: tuple[str, ...], limit: float) -> tupl
     """Apron the paper manoeuvre needs: its certified plan (legs: forward with straightening,
     straight reverse) in an apron of max(limit, :data:`PAPER_PROBE_DEPTH_M`), its farthest
     body point in front of the entrance line plus the yard's clearance (stopping at least
-    :data:`PAPER_STOP_MARGIN_M` before the back wall). None when it does not plan. Without a goal in the
-    scenario the forward leg ends on the slot line one R_min beyond the start's station."""
+    :data:`PAPER_STOP_MARGIN_M` before the back wall). None when it does not plan. Without a
+    goal in the scenario the forward leg ends on the slot line one R_min beyond the start's
+    station."""
     margin = max(load(source, overrides).tracker.stop_margin_m, PAPER_STOP_MARGIN_M)
     pr = _probe(source, (*overrides, f"tracker.stop_margin_m={margin}"),
                 max(limit, PAPER_PROBE_DEPTH_M), "paper")
