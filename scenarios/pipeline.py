@@ -80,6 +80,21 @@ def tracker_legs(result: PlanResult) -> tuple[Leg, ...]:
                      curvature=leg.samples.curvature_per_m) for leg in result.legs)
 
 
+def legs_path(legs: tuple[Leg, ...]) -> SampledPath:
+    """All legs end to end as one path (for figures): the tractor rear axle in driving order,
+    heading its direction of travel (it turns by 180° at each cusp)."""
+    paths = [leg.path() for leg in legs]
+    s, parts = [paths[0].s - paths[0].s[0]], [paths[0]]
+    for p in paths[1:]:  # each leg starts where the previous ended: drop the repeated cusp
+        s.append(s[-1][-1] + p.s[1:] - p.s[0])
+        parts.append(p)
+    pick = [slice(None)] + [slice(1, None)] * (len(parts) - 1)
+    return SampledPath(s=np.concatenate(s),
+                       **{k: np.concatenate([getattr(p, k)[i] for p, i in zip(parts, pick,
+                                                                              strict=True)])
+                          for k in ("x", "y", "heading", "curvature")})
+
+
 def drives_legs(scenario: Scenario) -> bool:
     """The tracker drives the plan's legs (the alley dock), not the paper's phases."""
     return bool(scenario.planner.manoeuvre == "alley-dock")
@@ -108,6 +123,7 @@ class CaseOutcome:
     scenario: Scenario
     plan: PlanResult
     path: SampledPath | None
+    """The planned path the figures draw (with legs: all of them end to end)."""
     tracking: TrackResult | None
     plan_time_s: float
     track_time_s: float
@@ -140,8 +156,8 @@ def run_scenario(scenario: Scenario) -> CaseOutcome:
         return CaseOutcome(scenario, result, None, None, t1 - t0, 0.0)
     if drives_legs(scenario):
         legs = tracker_legs(result)
-        path = legs[0].path()
-        tracking = track(scenario, path, None, legs)
+        tracking = track(scenario, legs[0].path(), None, legs)
+        path = legs_path(legs)
     else:
         path = sampled_path(result)
         tracking = track(scenario, path, straighten_extension(result))
