@@ -85,8 +85,8 @@ _INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
 _Z_MARGIN = 2e-4
 _U_MARGIN = 1e-3
 _OUT_M = 2.0
-_TURN_RAD = math.radians(54.0)
-_LINE_M = 10.0
+_SEEDS = ((54.0, 10.0), (40.0, 5.0), (70.0, 15.0))
+"""Seed shapes (turn out of the slot in degrees, line after it in m), tried in order."""
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,8 @@ def _hitch_along(psi0: float, z: np.ndarray, ds: float, r: float, v: VehiclePara
 
 
 def _seed(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: int,
-          stop: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
+          stop: np.ndarray, turn_deg: float, line_m: float
+          ) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
     """Seed nodes (x, y, φ, z, ψ) per leg (local frame), inputs and lengths.
 
     The reverse leg is seeded by the way out of the slot driven forward (straight out, an
@@ -152,7 +153,7 @@ def _seed(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: i
     t = np.array([math.cos(task.start_heading_rad), math.sin(task.start_heading_rad)])
     turn = 1.0 if float(t @ slot.normal) > 0 else -1.0
     end_xy = stop + (v.trailer_wheelbase_m - v.coupling_offset_m) * slot.direction - offset
-    pieces = ((_OUT_M, 0.0), (r * _TURN_RAD, turn / r), (_LINE_M, 0.0))
+    pieces = ((_OUT_M, 0.0), (r * math.radians(turn_deg), turn / r), (line_m, 0.0))
     l_r = sum(p[0] for p in pieces)
     s = np.linspace(0.0, l_r, n + 1)
     edges = np.cumsum([0.0] + [p[0] for p in pieces])
@@ -396,68 +397,71 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
     stop = _stop_axle(slot, v, task.stop_margin_m)
     sig_f = settings.sharpness_per_m2
     sigmas = (sig_f, sig_f * v.forward_speed_mps / v.reverse_speed_mps)
-    nodes, inputs, lengths = _seed(task, v, slot, offset, n, stop)
-    pieces, all_planes = _pieces(task, offset) if task.has_yard else ([], np.zeros((0, 3)))
-    clearance = task.yard.clearance_m if task.yard is not None else 0.0
-    corners = np.concatenate([body_corners(nodes[i], d, v) for i, d in enumerate((1.0, -1.0))])
-    chosen = _near(pieces, corners, clearance + PRUNE_M) if pieces else []
-    reach = (corners.reshape(-1, 2) @ all_planes[:, :2].T - all_planes[:, 2]).max(axis=0)
-    planes = all_planes[reach >= -(clearance + PRUNE_M)]
-    far = corners.reshape(-1, 2).max(axis=0) + 200.0
-    start = np.array([0.0, 0.0, task.start_heading_rad, task.start_curvature * r,
-                      task.start_hitch_rad])
-    end_hitch = 0.8 * math.radians(settings.end_hitch_deg)
-    seed_th1 = float(nodes[1][-1, 2]) + math.pi  # the seed's branch of the slot heading
-    th_end = seed_th1 + math.remainder(slot.heading_rad - seed_th1, 2 * math.pi)
-    margin, z_max, u_max = MARGIN_M, 1.0 - _Z_MARGIN, 1.0 - _U_MARGIN
-    w: np.ndarray | None = None
-    ocp: AlleyOcp | None = None
     best: tuple[_Outcome, AlleySolution] | None = None
     iterations = 0
     sol: AlleySolution | None = None
-    for _ in range(_ROUNDS):
-        k_obs = _bucket(max(len(chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
-        n_v = _bucket(max([pieces[i].vertices.shape[0] for i in chosen] + [3]), (4, 8, 16))
-        n_h = _bucket(max(planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
-        new = get_alley_ocp(n, k_obs, n_v, settings.cusp_steering == "continuous",
-                            settings.max_iter, settings.solver_options, n_h)
-        polys = _padded(pieces, chosen, k_obs, n_v, far)
-        padded_planes = np.vstack([planes, np.tile([0.0, 0.0, 1e3],
-                                                   (n_h - planes.shape[0], 1))])
-        if w is None or new is not ocp:
-            if w is not None and ocp is not None:
-                nd, ip, lg, _ = ocp.unpack(w)
-                nodes, inputs, lengths = nd, ip, lg
-            lines = [_init_lines(body_corners(nodes[i], d, v)[1:], polys)
-                     for i, d in enumerate((1.0, -1.0))]
-            w = new.pack(nodes, inputs, lengths, lines)
-        ocp = new
-        p = ocp.parameters(v, r, sigmas, clearance + margin, stop - offset, th_end, polys,
-                           padded_planes, settings.weights.length, settings.weights.smoothness)
-        sol = ocp.solve(w, p, start, v.max_hitch_rad, end_hitch, z_max, u_max)
-        iterations += sol.iterations
-        if not sol.solver_success:
-            break
-        w = sol.w
-        out = _certify(sol, task, settings, sigmas, offset)
-        if best is None or len(out.failed) <= len(best[0].failed):
-            best = (out, sol)
-        if not out.failed:
-            return _result(task, settings, out, sol, True, "solved"
-                           if sol.return_status == "Solve_Succeeded" else "acceptable",
-                           _reason(out, task, settings), iterations, t0)
-        if "clearance" in out.failed and task.yard is not None:
-            margin += (task.yard.clearance_m - out.cert.clearance_m) + 0.01
-            names = set(out.cert.blocking(task))
-            chosen = chosen + [i for i, pc in enumerate(pieces)
-                               if pc.name in names and i not in chosen]
-            if BOUNDARY in names:
-                planes = all_planes
-        if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
-            z_max *= 1.0 - 10 * _Z_MARGIN
-            u_max *= 1.0 - 10 * _U_MARGIN
-        if "hitch" in out.failed:
-            break
+    pieces, all_planes = _pieces(task, offset) if task.has_yard else ([], np.zeros((0, 3)))
+    clearance = task.yard.clearance_m if task.yard is not None else 0.0
+    start = np.array([0.0, 0.0, task.start_heading_rad, task.start_curvature * r,
+                      task.start_hitch_rad])
+    end_hitch = 0.8 * math.radians(settings.end_hitch_deg)
+    for turn_deg, line_m in _SEEDS:  # the next shape only when IPOPT fails from this one
+        margin, z_max, u_max = MARGIN_M, 1.0 - _Z_MARGIN, 1.0 - _U_MARGIN
+        w: np.ndarray | None = None
+        ocp: AlleyOcp | None = None
+        nodes, inputs, lengths = _seed(task, v, slot, offset, n, stop, turn_deg, line_m)
+        corners = np.concatenate([body_corners(nodes[i], d, v) for i, d in enumerate((1.0, -1.0))])
+        chosen = _near(pieces, corners, clearance + PRUNE_M) if pieces else []
+        reach = (corners.reshape(-1, 2) @ all_planes[:, :2].T - all_planes[:, 2]).max(axis=0)
+        planes = all_planes[reach >= -(clearance + PRUNE_M)]
+        far = corners.reshape(-1, 2).max(axis=0) + 200.0
+        seed_th1 = float(nodes[1][-1, 2]) + math.pi  # the seed's branch of the slot heading
+        th_end = seed_th1 + math.remainder(slot.heading_rad - seed_th1, 2 * math.pi)
+        for _ in range(_ROUNDS):
+            k_obs = _bucket(max(len(chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
+            n_v = _bucket(max([pieces[i].vertices.shape[0] for i in chosen] + [3]), (4, 8, 16))
+            n_h = _bucket(max(planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
+            new = get_alley_ocp(n, k_obs, n_v, settings.cusp_steering == "continuous",
+                                settings.max_iter, settings.solver_options, n_h)
+            polys = _padded(pieces, chosen, k_obs, n_v, far)
+            padded_planes = np.vstack([planes, np.tile([0.0, 0.0, 1e3],
+                                                       (n_h - planes.shape[0], 1))])
+            if w is None or new is not ocp:
+                if w is not None and ocp is not None:
+                    nd, ip, lg, _ = ocp.unpack(w)
+                    nodes, inputs, lengths = nd, ip, lg
+                lines = [_init_lines(body_corners(nodes[i], d, v)[1:], polys)
+                         for i, d in enumerate((1.0, -1.0))]
+                w = new.pack(nodes, inputs, lengths, lines)
+            ocp = new
+            p = ocp.parameters(v, r, sigmas, clearance + margin, stop - offset, th_end, polys,
+                               padded_planes, settings.weights.length, settings.weights.smoothness)
+            sol = ocp.solve(w, p, start, v.max_hitch_rad, end_hitch, z_max, u_max)
+            iterations += sol.iterations
+            if not sol.solver_success:
+                break  # next seed
+            w = sol.w
+            out = _certify(sol, task, settings, sigmas, offset)
+            if best is None or len(out.failed) <= len(best[0].failed):
+                best = (out, sol)
+            if not out.failed:
+                return _result(task, settings, out, sol, True, "solved"
+                               if sol.return_status == "Solve_Succeeded" else "acceptable",
+                               _reason(out, task, settings), iterations, t0)
+            if "clearance" in out.failed and task.yard is not None:
+                margin += (task.yard.clearance_m - out.cert.clearance_m) + 0.01
+                names = set(out.cert.blocking(task))
+                chosen = chosen + [i for i, pc in enumerate(pieces)
+                                   if pc.name in names and i not in chosen]
+                if BOUNDARY in names:
+                    planes = all_planes
+            if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
+                z_max *= 1.0 - 10 * _Z_MARGIN
+                u_max *= 1.0 - 10 * _U_MARGIN
+            if "hitch" in out.failed:
+                break
+        if best is not None:
+            break  # solved and certified short: tightening, not the seed, is the issue
     if best is not None:
         return _result(task, settings, best[0], best[1], False, "infeasible",
                        _failure(best[0], task), iterations, t0)
@@ -465,9 +469,11 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
     near = ", ".join(sorted({pieces[i].name for i in chosen})) or "nothing"
     if sol.return_status in _INFEASIBLE:
         return _result(task, settings, None, sol, False, "infeasible",
-                       f"No alley dock with one cusp: IPOPT finds no manoeuvre that keeps "
-                       f"{clearance:g} m from {near} ({sol.return_status}); the apron is too "
+                       f"No alley dock with one cusp: from none of {len(_SEEDS)} seeds does "
+                       f"IPOPT find a manoeuvre that keeps {clearance:g} m from {near} "
+                       f"({sol.return_status}); the apron is too "
                        f"shallow for one cusp (pull-ups are not implemented).", iterations, t0)
     return _result(task, settings, None, sol, False, "solver_failed",
-                   f"No alley dock with one cusp: the OCP stopped with {sol.return_status} "
+                   f"No alley dock with one cusp: from each of {len(_SEEDS)} seeds the OCP "
+                   f"stopped without a solution (last: {sol.return_status}) "
                    f"(constraints kept from {near}); nothing is certified.", iterations, t0)
