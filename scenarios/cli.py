@@ -221,7 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_paper)
 
     p = sub.add_parser("track", help="plan, then park in closed loop (forward, straighten, "
-                                     "reverse); exit 0 when parked")
+                                     "reverse; the alley dock: the plan's legs); exit 0 when "
+                                     "parked")
     _add_scenario_arguments(p)
     p.add_argument("--json", type=Path, default=None, metavar="PATH",
                    help="also write summary.json to PATH")

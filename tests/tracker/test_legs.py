@@ -96,3 +96,15 @@ def test_parked_checks_place_the_trailer_with_the_true_lengths() -> None:
                            true_lengths=(L0, a, 1.1 * L1))
     assert not longer["stop"], "a 10 % longer trailer ends 0.1 L1 deeper than the model says"
     assert longer["lateral"] and longer["heading"]
+
+
+def test_for_legs_weights_reverse_legs_with_reverse_leg() -> None:
+    settings = TrackerSettings()
+    legs = settings.for_legs()
+    assert legs.weights.reverse == settings.weights.reverse_leg
+    assert legs.weights.forward == settings.weights.forward
+    assert settings.weights.reverse != settings.weights.reverse_leg  # the paper's stay
+    # Along the horizon the reverse leg leaves the hitch to the model; at its end it asks
+    # for the planned hitch as the paper's reverse does.
+    assert settings.weights.reverse_leg.Q_p.hitch == 0.0
+    assert settings.weights.reverse_leg.Q_t == settings.weights.reverse.Q_t
