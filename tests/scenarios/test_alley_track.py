@@ -8,9 +8,12 @@ import json
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from scenarios.cli import main
+from scenarios.pipeline import legs_path
+from tracker.legs import Leg
 
 ALLEY_YAML = (resources.files("scenarios") / "library" / "dock-alley.yaml").read_text(
     encoding="utf-8")
@@ -60,3 +63,16 @@ def test_paper_manoeuvre_without_a_goal_is_rejected(tmp_path: Path,
     assert main(["check", str(_write(tmp_path, text))]) == 2
     err = capsys.readouterr().err
     assert "goal" in err and "required key is missing" in err and "alley-dock" in err
+
+
+def test_legs_path_joins_the_legs_at_the_cusp() -> None:
+    s = np.arange(0.0, 5.01, 0.1)
+    fwd = Leg("forward", s, s, np.zeros(s.size), np.zeros(s.size), np.zeros(s.size),
+              np.zeros(s.size))
+    rev = Leg("reverse", s, 5.0 - s, np.zeros(s.size), np.zeros(s.size), np.zeros(s.size),
+              np.zeros(s.size))
+    path = legs_path((fwd, rev))
+    assert path.s.size == 2 * s.size - 1 and path.length == pytest.approx(10.0)
+    assert path.x[s.size - 1] == pytest.approx(5.0) and path.x[-1] == pytest.approx(0.0)
+    # Heading is the direction of travel: 0 forward, ±180° reversing.
+    assert abs(abs(path.heading[-1]) - np.pi) < 1e-9 and path.heading[0] == 0.0
