@@ -52,14 +52,14 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
-import shapely
 
 from planner import metrics
-from planner.alley_ocp import AlleyOcp, AlleySolution, body_corners, get_alley_ocp
+from planner.alley_ocp import AlleyOcp, AlleySolution, get_alley_ocp, node_states
 from planner.curves import PiecewiseBezier
 from planner.dubins import dubins_shortest
 from planner.legs import LegTrace, trace_leg
 from planner.manoeuvre import ManoeuvreCertificate, certify_legs
+from planner.pieces import Piece, body_corners, bucket, near, padded
 from planner.plan import PlanResult, _verify
 from planner.settings import PlanSettings, PlanTask
 from planner.smooth_ocp import OcpSolution, quintic_chain
@@ -87,12 +87,6 @@ _U_MARGIN = 1e-3
 _OUT_M = 2.0
 _SEEDS = ((54.0, 10.0), (40.0, 5.0), (70.0, 15.0))
 """Seed shapes (turn out of the slot in degrees, line after it in m), tried in order."""
-
-
-@dataclass(frozen=True)
-class _Piece:
-    name: str
-    vertices: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -183,11 +177,11 @@ def _seed(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: i
     return [fwd, rev], [np.zeros(n), np.zeros(n)], np.array([max(l_f, 1.0), l_r])
 
 
-def _pieces(task: PlanTask, offset: np.ndarray) -> tuple[list[_Piece], np.ndarray]:
+def _pieces(task: PlanTask, offset: np.ndarray) -> tuple[list[Piece], np.ndarray]:
     """Obstacles and non-supporting boundary edges (segments), and the supporting edges as
     half-planes ``(H, 3)`` (outward normal, offset): local frame."""
     assert task.yard is not None
-    out = [_Piece(o.name, np.asarray(o.polygon, dtype=float) - offset)
+    out = [Piece(o.name, np.asarray(o.polygon, dtype=float) - offset)
            for o in task.yard.obstacles]
     planes = []
     if task.yard.boundary is not None:
@@ -198,38 +192,8 @@ def _pieces(task: PlanTask, offset: np.ndarray) -> tuple[list[_Piece], np.ndarra
             if np.all((b - b[i]) @ nrm <= 1e-9 * (1.0 + float(np.abs(b).max()))):
                 planes.append([nrm[0], nrm[1], float(nrm @ b[i])])
             else:
-                out.append(_Piece(BOUNDARY, np.array([b[i], b[(i + 1) % b.shape[0]]])))
+                out.append(Piece(BOUNDARY, np.array([b[i], b[(i + 1) % b.shape[0]]])))
     return out, np.array(planes).reshape(-1, 3)
-
-
-def _near(pieces: list[_Piece], corners: np.ndarray, within: float) -> list[int]:
-    hull = shapely.union_all(shapely.polygons(corners.reshape(-1, 4, 2)))
-    keep = []
-    for i, pc in enumerate(pieces):
-        geom = (shapely.linestrings(pc.vertices) if pc.vertices.shape[0] == 2
-                else shapely.polygons(pc.vertices))
-        if shapely.distance(hull, geom) <= within:
-            keep.append(i)
-    return keep
-
-
-def _bucket(count: int, sizes: tuple[int, ...]) -> int:
-    return next((s for s in sizes if count <= s), count)
-
-
-def _padded(pieces: list[_Piece], chosen: list[int], k_obs: int, n_v: int,
-            far: np.ndarray) -> np.ndarray:
-    out = np.empty((k_obs, n_v, 2))
-    for j in range(k_obs):
-        if j < len(chosen):
-            vtx = pieces[chosen[j]].vertices
-            out[j, :vtx.shape[0]] = vtx
-            out[j, vtx.shape[0]:] = vtx[-1]
-        else:
-            tri = far + np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) + 3.0 * j
-            out[j, :3] = tri
-            out[j, 3:] = tri[-1]
-    return out
 
 
 def _init_lines(corners: np.ndarray, polys: np.ndarray) -> np.ndarray:
@@ -410,27 +374,28 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
         w: np.ndarray | None = None
         ocp: AlleyOcp | None = None
         nodes, inputs, lengths = _seed(task, v, slot, offset, n, stop, turn_deg, line_m)
-        corners = np.concatenate([body_corners(nodes[i], d, v) for i, d in enumerate((1.0, -1.0))])
-        chosen = _near(pieces, corners, clearance + PRUNE_M) if pieces else []
+        corners = np.concatenate([body_corners(node_states(nodes[i], d), v)
+                                  for i, d in enumerate((1.0, -1.0))])
+        chosen = near(pieces, corners, clearance + PRUNE_M) if pieces else []
         reach = (corners.reshape(-1, 2) @ all_planes[:, :2].T - all_planes[:, 2]).max(axis=0)
         planes = all_planes[reach >= -(clearance + PRUNE_M)]
         far = corners.reshape(-1, 2).max(axis=0) + 200.0
         seed_th1 = float(nodes[1][-1, 2]) + math.pi  # the seed's branch of the slot heading
         th_end = seed_th1 + math.remainder(slot.heading_rad - seed_th1, 2 * math.pi)
         for _ in range(_ROUNDS):
-            k_obs = _bucket(max(len(chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
-            n_v = _bucket(max([pieces[i].vertices.shape[0] for i in chosen] + [3]), (4, 8, 16))
-            n_h = _bucket(max(planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
+            k_obs = bucket(max(len(chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
+            n_v = bucket(max([pieces[i].vertices.shape[0] for i in chosen] + [3]), (4, 8, 16))
+            n_h = bucket(max(planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
             new = get_alley_ocp(n, k_obs, n_v, settings.cusp_steering == "continuous",
                                 settings.max_iter, settings.solver_options, n_h)
-            polys = _padded(pieces, chosen, k_obs, n_v, far)
+            polys = padded(pieces, chosen, k_obs, n_v, far)
             padded_planes = np.vstack([planes, np.tile([0.0, 0.0, 1e3],
                                                        (n_h - planes.shape[0], 1))])
             if w is None or new is not ocp:
                 if w is not None and ocp is not None:
                     nd, ip, lg, _ = ocp.unpack(w)
                     nodes, inputs, lengths = nd, ip, lg
-                lines = [_init_lines(body_corners(nodes[i], d, v)[1:], polys)
+                lines = [_init_lines(body_corners(node_states(nodes[i], d), v)[1:], polys)
                          for i, d in enumerate((1.0, -1.0))]
                 w = new.pack(nodes, inputs, lengths, lines)
             ocp = new
@@ -466,14 +431,14 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
         return _result(task, settings, best[0], best[1], False, "infeasible",
                        _failure(best[0], task), iterations, t0)
     assert sol is not None
-    near = ", ".join(sorted({pieces[i].name for i in chosen})) or "nothing"
+    kept = ", ".join(sorted({pieces[i].name for i in chosen})) or "nothing"
     if sol.return_status in _INFEASIBLE:
         return _result(task, settings, None, sol, False, "infeasible",
                        f"No alley dock with one cusp: from none of {len(_SEEDS)} seeds does "
-                       f"IPOPT find a manoeuvre that keeps {clearance:g} m from {near} "
+                       f"IPOPT find a manoeuvre that keeps {clearance:g} m from {kept} "
                        f"({sol.return_status}); the apron is too "
                        f"shallow for one cusp (pull-ups are not implemented).", iterations, t0)
     return _result(task, settings, None, sol, False, "solver_failed",
                    f"No alley dock with one cusp: from each of {len(_SEEDS)} seeds the OCP "
                    f"stopped without a solution (last: {sol.return_status}) "
-                   f"(constraints kept from {near}); nothing is certified.", iterations, t0)
+                   f"(constraints kept from {kept}); nothing is certified.", iterations, t0)

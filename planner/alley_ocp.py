@@ -38,7 +38,7 @@ import numpy as np
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 
-__all__ = ["AlleyOcp", "AlleySolution", "body_corners", "get_alley_ocp"]
+__all__ = ["AlleyOcp", "AlleySolution", "get_alley_ocp", "node_states"]
 
 _NX = 5  # x, y, φ, z, ψ
 _SCALARS = ("radius", "sig_f", "sig_r", "L0", "a", "L1", "tr_rear", "tr_front", "tr_half",
@@ -69,22 +69,14 @@ def _corners(x: Any, y: Any, heading: Any, rear: Any, front: Any, half: Any,
             for lon, lat in ((-rear, -half), (front, -half), (front, half), (-rear, half))]
 
 
-def body_corners(nodes: np.ndarray, direction: float, vehicle: VehicleParams) -> np.ndarray:
-    """Corners ``(N, 2, 4, 2)`` of tractor and trailer at OCP nodes (x, y, φ, z, ψ)."""
+def node_states(nodes: np.ndarray, direction: float) -> np.ndarray:
+    """States (x, y, θ0, θ1, 0) of the bodies at OCP nodes (x, y, φ, z, ψ) of a leg.
+
+    φ is the heading of travel: on a reverse leg the tractor points the other way.
+    """
     th0 = nodes[:, 2] + (0.0 if direction > 0 else math.pi)
-    th1 = th0 - nodes[:, 4]
-    x, y = nodes[:, 0], nodes[:, 1]
-    a, l1 = vehicle.coupling_offset_m, vehicle.trailer_wheelbase_m
-    ax = x + a * np.cos(th0) - l1 * np.cos(th1)
-    ay = y + a * np.sin(th0) - l1 * np.sin(th1)
-    out = np.empty((nodes.shape[0], 2, 4, 2))
-    for b, (cx, cy, th, body) in enumerate(((x, y, th0, vehicle.tractor),
-                                            (ax, ay, th1, vehicle.trailer))):
-        pts = _corners(cx, cy, th, body.rear_overhang_m, body.front_m, body.width_m / 2,
-                       np.cos, np.sin)
-        for i, (px, py) in enumerate(pts):
-            out[:, b, i, 0], out[:, b, i, 1] = px, py
-    return out
+    return np.column_stack([nodes[:, 0], nodes[:, 1], th0, th0 - nodes[:, 4],
+                            np.zeros(nodes.shape[0])])
 
 
 class AlleyOcp:

@@ -49,7 +49,7 @@ from planner.smooth_ocp import OcpSolution
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 
-__all__ = ["YardOcp", "YardSolution", "bucket", "get_yard_ocp"]
+__all__ = ["YardOcp", "YardSolution", "get_yard_ocp"]
 
 _NX = 5  # x, y, θ, z, ψ
 _SCALARS = ("radius", "sigma", "w_length", "w_heading", "w_smooth", "thg", "L0", "a", "L1",
@@ -59,14 +59,6 @@ LINE_REGULARISATION = 1e-4
 """Weight of a proximal term pulling each separating line (φ in rad, β in m) towards its
 warm start: a line is not unique where its constraints are slack, and without curvature
 there the KKT matrix is singular (IPOPT then regularises heavily and crawls)."""
-
-
-def bucket(count: int, sizes: tuple[int, ...] = (1, 2, 4, 8, 12, 16, 24, 32)) -> int:
-    """The build size for ``count`` obstacles (or vertices): the next bucket up."""
-    for size in sizes:
-        if count <= size:
-            return size
-    return count
 
 
 @dataclass(frozen=True)

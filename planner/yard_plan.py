@@ -16,18 +16,18 @@ distance starts from one the seed already meets.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
-import shapely
 
 from planner.curves import PiecewiseBezier
 from planner.legs import LegTrace, arc_parameters
 from planner.manoeuvre import ManoeuvreCertificate, _traces, _with_legs, certify_legs
+from planner.pieces import Piece, body_corners, bucket, near, padded
 from planner.plan import PlanResult, _succeed, _verify
 from planner.settings import PlanSettings, PlanTask
 from planner.smooth_ocp import quintic_chain
-from planner.yard_ocp import YardOcp, YardSolution, bucket, get_yard_ocp
+from planner.yard_ocp import YardOcp, YardSolution, get_yard_ocp
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Yard
 
@@ -49,78 +49,20 @@ _Z_MARGIN = 2e-4
 _U_MARGIN = 1e-3
 
 
-@dataclass(frozen=True)
-class _Piece:
-    """One constrained obstacle: name and vertices (local frame)."""
-
-    name: str
-    vertices: np.ndarray
-
-
-def _pieces(yard: Yard, offset: np.ndarray) -> list[_Piece]:
+def _pieces(yard: Yard, offset: np.ndarray) -> list[Piece]:
     """Every obstacle and every boundary edge (a segment), moved into the local frame.
 
     A boundary edge gets a third vertex just outside its midpoint: the outside is the
     obstacle, and a padding vertex of a segment would otherwise be collinear with it.
     """
-    out = [_Piece(o.name, np.asarray(o.polygon, dtype=float) - offset) for o in yard.obstacles]
+    out = [Piece(o.name, np.asarray(o.polygon, dtype=float) - offset) for o in yard.obstacles]
     if yard.boundary is not None:
         b = np.asarray(yard.boundary, dtype=float) - offset
         for i in range(b.shape[0]):
             p0, p1 = b[i], b[(i + 1) % b.shape[0]]
             d = p1 - p0
             outward = np.array([d[1], -d[0]]) / max(float(np.hypot(*d)), 1e-12)
-            out.append(_Piece(BOUNDARY, np.array([p0, p0 + 0.5 * d + 0.05 * outward, p1])))
-    return out
-
-
-def _body_corners(states: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
-    """Corners ``(N, 2 bodies, 4, 2)`` of the tractor and trailer at states (x, y, θ0, θ1, ·)."""
-    x, y, th0, th1 = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
-    a, l1 = vehicle.coupling_offset_m, vehicle.trailer_wheelbase_m
-    ax = x + a * np.cos(th0) - l1 * np.cos(th1)
-    ay = y + a * np.sin(th0) - l1 * np.sin(th1)
-    out = np.empty((states.shape[0], 2, 4, 2))
-    for b, (cx, cy, th, body) in enumerate(((x, y, th0, vehicle.tractor),
-                                            (ax, ay, th1, vehicle.trailer))):
-        c, s = np.cos(th), np.sin(th)
-        half = body.width_m / 2
-        for i, (lon, lat) in enumerate(((-body.rear_overhang_m, -half), (body.front_m, -half),
-                                        (body.front_m, half), (-body.rear_overhang_m, half))):
-            out[:, b, i, 0] = cx + lon * c - lat * s
-            out[:, b, i, 1] = cy + lon * s + lat * c
-    return out
-
-
-def _near(pieces: list[_Piece], corners: np.ndarray, within: float) -> list[int]:
-    """Indices of the pieces within ``within`` of any sampled body (shapely distances)."""
-    polys = shapely.polygons(corners.reshape(-1, 4, 2))
-    hull = shapely.union_all(polys)
-    keep = []
-    for i, pc in enumerate(pieces):
-        geom = (shapely.linestrings(pc.vertices) if pc.vertices.shape[0] == 2
-                else shapely.polygons(pc.vertices))
-        if shapely.distance(hull, geom) <= within:
-            keep.append(i)
-    return keep
-
-
-def _padded(pieces: list[_Piece], chosen: list[int], k_obs: int, n_v: int,
-            far: np.ndarray) -> np.ndarray:
-    """``(K, V, 2)``: the chosen pieces, then far-away dummy triangles.
-
-    Missing vertices are filled with the piece's centroid, strictly inside it, so a padding
-    constraint is never active (repeating a vertex would duplicate a constraint and make
-    the KKT system singular).
-    """
-    out = np.empty((k_obs, n_v, 2))
-    for j in range(k_obs):
-        if j < len(chosen):
-            v = pieces[chosen[j]].vertices
-        else:
-            v = far + np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) + 3.0 * j
-        out[j, :v.shape[0]] = v
-        out[j, v.shape[0]:] = v.mean(axis=0)
+            out.append(Piece(BOUNDARY, np.array([p0, p0 + 0.5 * d + 0.05 * outward, p1])))
     return out
 
 
@@ -189,7 +131,7 @@ def _seed(ocp: YardOcp, nodes: np.ndarray, u: np.ndarray, total: float, polys: n
     """Decision vector from nodes (x, y, θ, z, ψ) with fresh separating lines, and the
     seed's least separation over the used obstacles."""
     st = np.column_stack([nodes[:, :3], nodes[:, 2] - nodes[:, 4], np.zeros(nodes.shape[0])])
-    corners = _body_corners(st[1:], vehicle)
+    corners = body_corners(st[1:], vehicle)
     lines, gap = _init_lines(corners, polys)
     return ocp.pack(nodes, u, total, lines), float(gap[:, :, :used].min())
 
@@ -208,8 +150,8 @@ def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
     r_min = task.min_radius_m
     lower = open_plane.lower_bound_length_m
     pieces = _pieces(yard, offset)
-    seed_corners = _body_corners(traces[0].states - np.r_[offset, 0, 0, 0], vehicle)
-    chosen = _near(pieces, seed_corners[::4], yard.clearance_m + PRUNE_M)
+    seed_corners = body_corners(traces[0].states - np.r_[offset, 0, 0, 0], vehicle)
+    chosen = near(pieces, seed_corners[::4], yard.clearance_m + PRUNE_M)
     if not chosen:
         return _with_legs(open_plane, traces, cert, task, t0)
     n = YARD_INTERVALS
@@ -229,7 +171,7 @@ def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
         n_v = bucket(max(pieces[i].vertices.shape[0] for i in chosen), (3, 4, 6, 8, 12, 16))
         new = get_yard_ocp(n, bucket(len(chosen)), n_v, min(settings.max_iter, _MAX_ITER),
                            settings.solver_options)
-        polys = _padded(pieces, chosen, new.obstacles, n_v, far)
+        polys = padded(pieces, chosen, new.obstacles, n_v, far)
         if new is not ocp:  # first round, or more obstacles: fresh lines from the nodes
             if ocp is not None:
                 nodes, u, total, _ = ocp.unpack(w)
