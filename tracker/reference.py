@@ -322,17 +322,15 @@ class PhaseReference:
 
     def extended(self, distance: float, speed: float, accel: float) -> PhaseReference:
         """The same phase driving on ``distance`` metres more after it has come to rest."""
-        profile = self.profile.then(SpeedProfile.trapezoid(distance, speed, accel))
-        end = dict(self.end)
-        if self.kind == "line" and self.slot is not None:
-            end["station"] = self.station0 + self.direction * profile.distance
-            end["x"], end["y"] = (float(c) for c in self.slot.point(end["station"]))
-        return PhaseReference(self.phase, profile, self.direction, self.kind, self.lengths,
-                              self.path, self.slot, self.station0, end)
+        return self._with_profile(
+            self.profile.then(SpeedProfile.trapezoid(distance, speed, accel)))
 
     def braked_at(self, tau: float, accel: float) -> PhaseReference:
         """The phase ending early: brake to rest from phase time ``tau``."""
-        profile = self.profile.braked_at(tau, accel)
+        return self._with_profile(self.profile.braked_at(tau, accel))
+
+    def _with_profile(self, profile: SpeedProfile) -> PhaseReference:
+        """This phase driven with another speed profile (a line phase's end moves with it)."""
         end = dict(self.end)
         if self.kind == "line" and self.slot is not None:
             end["station"] = self.station0 + self.direction * profile.distance
