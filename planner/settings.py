@@ -20,11 +20,16 @@ from types import MappingProxyType
 from typing import Any, Literal, get_args
 
 from vehicle.params import VehicleParams
+from vehicle.yard import Slot, Yard
 
 __all__ = [
     "CONTINUITIES",
+    "CUSP_STEERINGS",
+    "MANOEUVRES",
     "MODELS",
     "Continuity",
+    "CuspSteering",
+    "Manoeuvre",
     "Model",
     "PlanSettings",
     "PlanTask",
@@ -33,8 +38,12 @@ __all__ = [
 
 Model = Literal["quadratic", "cubic", "bspline", "hybrid"]
 Continuity = Literal["g1", "g2"]
+Manoeuvre = Literal["paper", "alley-dock"]
+CuspSteering = Literal["at-rest", "continuous"]
 MODELS: tuple[str, ...] = get_args(Model)
 CONTINUITIES: tuple[str, ...] = get_args(Continuity)
+MANOEUVRES: tuple[str, ...] = get_args(Manoeuvre)
+CUSP_STEERINGS: tuple[str, ...] = get_args(CuspSteering)
 
 
 def _finite(name: str, value: Any) -> float:
@@ -79,19 +88,48 @@ class PlanTask:
     """Signed path curvature at the start (1/m) = tan(δ0)/L0; used by ``continuity="g2"``."""
     min_radius_m: float = 15.0
     """Minimum turning radius R_min (m); the certified radius must not be below it."""
+    vehicle: VehicleParams | None = None
+    """The rig (lengths, bodies, hitch limit). With ``slot`` it makes :func:`planner.plan`
+    return the manoeuvre's legs with certified clearance and hitch; None: the path only."""
+    start_hitch_rad: float = 0.0
+    """Hitch angle ψ = θ0 − θ1 at the start (rad): where the trailer integration begins."""
+    yard: Yard | None = None
+    """Obstacles, boundary and clearance to keep (None or empty: the open plane)."""
+    slot: Slot | None = None
+    """The slot the manoeuvre ends in (the reverse leg's stop position is inside it)."""
+    stop_margin_m: float = 0.5
+    """The trailer's rear edge stops this far before the slot's back wall (m, >= 0)."""
+    straighten_hitch_deg: float = 1.0
+    """The forward leg drives on along the goal line until |ψ| is at most this (deg, > 0):
+    the trailer then counts as straight for the reverse leg."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start_xy", _xy("start_xy", self.start_xy))
         object.__setattr__(self, "goal_xy", _xy("goal_xy", self.goal_xy))
         for name in ("start_heading_rad", "goal_heading_rad", "heading_tolerance_rad",
-                     "start_curvature", "min_radius_m"):
+                     "start_curvature", "min_radius_m", "start_hitch_rad", "stop_margin_m",
+                     "straighten_hitch_deg"):
             object.__setattr__(self, name, _finite(name, getattr(self, name)))
+        for name, kind in (("vehicle", VehicleParams), ("yard", Yard), ("slot", Slot)):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, kind):
+                raise ValueError(f"{name} must be a {kind.__name__} or None, got {value!r}")
+        if self.stop_margin_m < 0.0:
+            raise ValueError(f"stop_margin_m must be >= 0, got {self.stop_margin_m}")
+        if not 0.0 < self.straighten_hitch_deg < 90.0:
+            raise ValueError(
+                f"straighten_hitch_deg must be in (0, 90), got {self.straighten_hitch_deg}")
         if self.heading_tolerance_rad < 0.0:
             raise ValueError(
                 f"heading_tolerance_rad must be >= 0, got {self.heading_tolerance_rad}"
             )
         if self.min_radius_m <= 0.0:
             raise ValueError(f"min_radius_m must be > 0, got {self.min_radius_m}")
+
+    @property
+    def has_yard(self) -> bool:
+        """True when there is something to keep clear of."""
+        return self.yard is not None and not self.yard.is_empty
 
     @classmethod
     def from_degrees(
@@ -178,8 +216,20 @@ class PlanSettings:
     """Seed of the random multi-starts (deterministic)."""
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     """Extra options passed through to ``nlpsol('ipopt')``, e.g. ``{"ipopt.tol": 1e-9}``."""
+    manoeuvre: Manoeuvre = "paper"
+    """``paper``: the forward leg to the goal, then straight back (the paper's manoeuvre).
+    ``alley-dock``: forward to a cusp the optimiser chooses, then reverse with the trailer
+    turning into the slot (the slot defines the end; the goal is not used)."""
+    max_legs: int = 4
+    """Most legs of an ``alley-dock`` manoeuvre (>= 2: forward and reverse)."""
+    end_hitch_deg: float = 1.0
+    """``alley-dock``: the hitch |ψ| at the end is at most this (deg, in (0, 90))."""
+    cusp_steering: CuspSteering = "at-rest"
+    """At a cusp the truck stands still: ``at-rest`` lets it steer there (the curvature may
+    jump), ``continuous`` keeps the steering curvature continuous across the cusp."""
 
     def __post_init__(self) -> None:
+        self._check_manoeuvre()
         if self.model not in MODELS:
             raise ValueError(f"unknown model {self.model!r}; allowed: {', '.join(MODELS)}")
         if self.continuity not in CONTINUITIES:
@@ -209,6 +259,22 @@ class PlanSettings:
             raise ValueError(f"solver_options must be a mapping, got {self.solver_options!r}")
         # frozen all the way down: a read-only copy, so a cached problem's key cannot change
         object.__setattr__(self, "solver_options", MappingProxyType(dict(self.solver_options)))
+
+    def _check_manoeuvre(self) -> None:
+        if self.manoeuvre not in MANOEUVRES:
+            raise ValueError(f"unknown manoeuvre {self.manoeuvre!r}; allowed: "
+                             f"{', '.join(MANOEUVRES)}")
+        if self.cusp_steering not in CUSP_STEERINGS:
+            raise ValueError(f"unknown cusp_steering {self.cusp_steering!r}; allowed: "
+                             f"{', '.join(CUSP_STEERINGS)}")
+        v = self.max_legs
+        if isinstance(v, bool) or not isinstance(v, int) or v < 2:
+            raise ValueError(f"max_legs must be an integer >= 2 (a forward and a reverse "
+                             f"leg), got {v!r}")
+        hitch = _finite("end_hitch_deg", self.end_hitch_deg)
+        if not 0.0 < hitch < 90.0:
+            raise ValueError(f"end_hitch_deg must be in (0, 90), got {hitch}")
+        object.__setattr__(self, "end_hitch_deg", hitch)
 
     @property
     def sharpness_per_m2(self) -> float:

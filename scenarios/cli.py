@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -38,6 +39,12 @@ def _add_scenario_arguments(parser: argparse.ArgumentParser, optional: bool = Tr
                         metavar="KEY=VALUE", help="override a value, e.g. start.heading_deg=17")
 
 
+def _cmd_apron(args: argparse.Namespace) -> int:
+    from scenarios import apron_cmd
+
+    return apron_cmd.run(args)
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     for name in bundled_names():
         print(f"{name:24s} {load(name).description.splitlines()[0][:90]}")
@@ -50,9 +57,14 @@ def _dump(scenario: Scenario) -> str:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
+    from scenarios.yard_build import build_yard, describe_yard
+
     scenario = load(args.scenario, args.overrides)
     print(f"# {args.scenario}: valid")
     print(_dump(scenario), end="")
+    yard = build_yard(scenario)
+    if yard is not None:  # as comments, so the output stays a loadable scenario
+        print("# resolved " + "\n# ".join(describe_yard(scenario, yard)))
     return 0
 
 
@@ -71,7 +83,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from scenarios.convert import plan_settings, plan_task
 
     scenario = load(args.scenario, args.overrides)
-    return plan_cmd.run(args, plan_task(scenario), plan_settings(scenario))
+    return plan_cmd.run(args, plan_task(scenario), plan_settings(scenario), scenario)
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
@@ -86,6 +98,10 @@ def _print_track(outcome: CaseOutcome) -> None:
         print(f"plan     {p.model}/{p.continuity}: {p.status}; length {p.length_m:.2f} m "
               f"(Dubins bound {p.lower_bound_length_m:.2f} m, ratio {p.length_ratio:.4f}), "
               f"certified R_min {p.min_radius_m:.2f} m, {outcome.plan_time_s:.2f} s")
+        if p.legs and math.isfinite(p.clearance_m):
+            print(f"legs     {', '.join(f'{g.direction} {g.length_m:.2f} m' for g in p.legs)}; "
+                  f"certified clearance {p.clearance_m:.3f} m, max |hitch| "
+                  f"{p.max_hitch_deg:.2f}°")
     else:
         print(f"plan     {p.model}/{p.continuity}: {p.status} after {outcome.plan_time_s:.2f} s")
     tr = outcome.tracking
@@ -99,6 +115,12 @@ def _print_track(outcome: CaseOutcome) -> None:
     print(f"reverse  trailer lateral {m.final_lateral_error_m:.3f} m, heading "
           f"{m.final_heading_error_deg:.2f}°, stop {m.final_stop_error_m:.3f} m; max |hitch| "
           f"{m.max_hitch_deg:.1f}°, wall clearance {m.min_wall_clearance_m:.2f} m")
+    if tr.clearance is not None:
+        c = tr.clearance
+        worst = min(c.by_obstacle_m, key=c.by_obstacle_m.__getitem__, default="-")
+        print(f"yard     driven clearance {c.min_m:.3f} m (certified; least to {worst}), "
+              f"contact {'yes' if c.contact else 'no'}; straighten room "
+              f"{tr.straighten_room_m:.2f} m")
     print(f"nmpc     {len(tr.inputs)} steps, median {m.step_time_median_ms:.1f} ms, p99 "
           f"{m.step_time_p99_ms:.1f} ms, fallbacks {m.fallbacks}; {outcome.track_time_s:.1f} s")
     print(f"status   {tr.status}: {tr.reason}")
@@ -186,12 +208,22 @@ def build_parser() -> argparse.ArgumentParser:
     plan_cmd.add_arguments(p)
     p.set_defaults(func=_cmd_plan)
 
+    from scenarios import apron_cmd
+
+    p = sub.add_parser("apron", help="the smallest apron depth at which the alley dock plans "
+                                     "certified, beside the paper manoeuvre and the rule of "
+                                     "thumb; exit 1 when none up to the limit works")
+    _add_scenario_arguments(p)
+    apron_cmd.add_arguments(p)
+    p.set_defaults(func=_cmd_apron)
+
     p = sub.add_parser("paper", help="re-evaluate the paper's schemes beside its numbers")
     paper_cmd.add_arguments(p)
     p.set_defaults(func=_cmd_paper)
 
     p = sub.add_parser("track", help="plan, then park in closed loop (forward, straighten, "
-                                     "reverse); exit 0 when parked")
+                                     "reverse; the alley dock: the plan's legs); exit 0 when "
+                                     "parked")
     _add_scenario_arguments(p)
     p.add_argument("--json", type=Path, default=None, metavar="PATH",
                    help="also write summary.json to PATH")

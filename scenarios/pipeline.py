@@ -22,7 +22,9 @@ from scenarios.convert import (
 )
 from scenarios.loader import load
 from scenarios.schema import Scenario
+from scenarios.yard_build import build_yard
 from tracker.closed_loop import TrackResult, run
+from tracker.legs import Leg
 from tracker.nmpc import NmpcTracker
 from tracker.reference import Reference, SampledPath, Slot
 from tracker.settings import TrackerSettings
@@ -63,12 +65,55 @@ def tracker_for(params: VehicleParams, settings: TrackerSettings) -> NmpcTracker
     return _TRACKERS[key]
 
 
-def track(scenario: Scenario, path: SampledPath) -> TrackResult:
-    """Drive ``path``, straighten and reverse into the slot, in closed loop on the plant."""
+def straighten_extension(result: PlanResult) -> float | None:
+    """The plan's straighten extension beyond the curve's end [m] (None: no legs planned)."""
+    if not result.legs or result.legs[0].direction != "forward":
+        return None
+    return max(0.0, float(result.legs[0].length_m) - float(result.length_m))
+
+
+def tracker_legs(result: PlanResult) -> tuple[Leg, ...]:
+    """The plan's legs as the tracker's data (samples in driving order, both headings)."""
+    return tuple(Leg(direction=leg.direction, s=leg.samples.s_m, x=leg.samples.x_m,
+                     y=leg.samples.y_m, tractor_heading=leg.samples.tractor_heading_rad,
+                     trailer_heading=leg.samples.trailer_heading_rad,
+                     curvature=leg.samples.curvature_per_m) for leg in result.legs)
+
+
+def legs_path(legs: tuple[Leg, ...]) -> SampledPath:
+    """All legs end to end as one path (for figures): the tractor rear axle in driving order,
+    heading its direction of travel (it turns by 180° at each cusp)."""
+    paths = [leg.path() for leg in legs]
+    s, parts = [paths[0].s - paths[0].s[0]], [paths[0]]
+    for p in paths[1:]:  # each leg starts where the previous ended: drop the repeated cusp
+        s.append(s[-1][-1] + p.s[1:] - p.s[0])
+        parts.append(p)
+    pick = [slice(None)] + [slice(1, None)] * (len(parts) - 1)
+    return SampledPath(s=np.concatenate(s),
+                       **{k: np.concatenate([getattr(p, k)[i] for p, i in zip(parts, pick,
+                                                                              strict=True)])
+                          for k in ("x", "y", "heading", "curvature")})
+
+
+def drives_legs(scenario: Scenario) -> bool:
+    """The tracker drives the plan's legs (the alley dock), not the paper's phases."""
+    return bool(scenario.planner.manoeuvre == "alley-dock")
+
+
+def track(scenario: Scenario, path: SampledPath, straighten_m: float | None = None,
+          legs: tuple[Leg, ...] = ()) -> TrackResult:
+    """Drive ``path``, straighten and reverse into the slot, in closed loop on the plant;
+    with ``legs`` (the alley dock) drive those in turn instead (``path``: the first's).
+
+    ``straighten_m`` is the plan's straighten extension (:func:`straighten_extension`); the
+    yard, if the scenario has one, bounds the straighten phase and is measured against.
+    """
     params = scenario.vehicle_params()
     settings = tracker_settings(scenario)
-    reference = Reference(path, slot_of(scenario), params, settings)
-    return run(reference, tracker_for(params, settings), plant(scenario))
+    reference = Reference(path, slot_of(scenario), params, settings, yard=build_yard(scenario),
+                          straighten_m=straighten_m, legs=legs)
+    controller = tracker_for(params, settings.for_legs() if legs else settings)
+    return run(reference, controller, plant(scenario))
 
 
 @dataclass(frozen=True)
@@ -78,6 +123,7 @@ class CaseOutcome:
     scenario: Scenario
     plan: PlanResult
     path: SampledPath | None
+    """The planned path the figures draw (with legs: all of them end to end)."""
     tracking: TrackResult | None
     plan_time_s: float
     track_time_s: float
@@ -108,8 +154,13 @@ def run_scenario(scenario: Scenario) -> CaseOutcome:
     t1 = time.perf_counter()
     if not result.success:
         return CaseOutcome(scenario, result, None, None, t1 - t0, 0.0)
-    path = sampled_path(result)
-    tracking = track(scenario, path)
+    if drives_legs(scenario):
+        legs = tracker_legs(result)
+        tracking = track(scenario, legs[0].path(), None, legs)
+        path = legs_path(legs)
+    else:
+        path = sampled_path(result)
+        tracking = track(scenario, path, straighten_extension(result))
     return CaseOutcome(scenario, result, path, tracking, t1 - t0, time.perf_counter() - t1)
 
 

@@ -25,6 +25,8 @@ from scenarios.figures import (
 )
 from scenarios.outputs import write_json
 from scenarios.schema import Scenario
+from scenarios.yard_build import build_yard
+from scenarios.yard_figures import draw_least_clearance, draw_yard, least_clearance
 from tracker.closed_loop import TrackResult
 from tracker.metrics import point_to_polyline_distance
 from tracker.reference import SampledPath
@@ -32,7 +34,8 @@ from vehicle.kinematics import hitch_angle, trailer_axle
 from vehicle.params import VehicleParams
 
 TRAJECTORY_COLUMNS = ("t_s", "phase", "x_m", "y_m", "tractor_heading_rad", "trailer_heading_rad",
-                      "steer_rad", "speed_mps", "steer_rate_radps", "solve_ms", "solver_status")
+                      "steer_rad", "speed_mps", "steer_rate_radps", "solve_ms", "solver_status",
+                      "leg")
 
 
 def _finite_or_none(value: Any) -> Any:
@@ -46,9 +49,18 @@ def tracking_summary(result: TrackResult) -> dict[str, Any]:
     metrics = {k: _finite_or_none(float(v) if isinstance(v, (int, float, np.floating)) else v)
                for k, v in asdict(result.metrics).items()}
     metrics["fallbacks"] = int(result.metrics.fallbacks)
+    report = result.clearance
+    clearance = {
+        "min_clearance_m": None if report is None else _finite_or_none(float(report.min_m)),
+        "clearance_by_obstacle_m": ({} if report is None else
+                                    {k: _finite_or_none(float(v))
+                                     for k, v in report.by_obstacle_m.items()}),
+        "straighten_room_m": _finite_or_none(float(result.straighten_room_m)),
+    }
     return {"status": result.status, "reason": result.reason, "parked": bool(result.parked),
             "checks": {k: bool(v) for k, v in result.checks.items()},
-            "duration_s": float(result.t[-1]), "steps": len(result.inputs), **metrics}
+            "duration_s": float(result.t[-1]), "steps": len(result.inputs), **metrics,
+            **clearance}
 
 
 def write_summary(path: Path, scenario: Scenario, plan: dict[str, Any],
@@ -73,12 +85,18 @@ def write_trajectory(out: Path, result: TrackResult) -> Path:
                 v, rate = (float(c) for c in result.inputs[i])
                 tail: list[Any] = [result.phase[i], f"{v:.6f}", f"{rate:.6f}",
                                    f"{1e3 * float(result.solve_time_s[i]):.3f}",
-                                   result.step_status[i]]
+                                   result.step_status[i], _leg_of(result, i)]
             else:  # the final sample: nothing is applied after it
-                tail = [result.phase[-1] if n else "", "", "", "", ""]
+                tail = [result.phase[-1] if n else "", "", "", "", "",
+                        _leg_of(result, n - 1) if n else 0]
             writer.writerow([f"{t:.3f}", tail[0], f"{x:.6f}", f"{y:.6f}", f"{th0:.8f}",
                              f"{th1:.8f}", f"{delta:.8f}", *tail[1:]])
     return path
+
+
+def _leg_of(result: TrackResult, step: int) -> int:
+    """0-based leg of a step (0 when the result carries no legs)."""
+    return int(result.leg[step]) if step < result.leg.size else 0
 
 
 def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,
@@ -91,6 +109,8 @@ def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,
             xs, ys = g.exterior.xy
             ax.fill(xs, ys, color="0.85", zorder=0, label="swept envelope" if i == 0 else None)
     sl = scenario.slot
+    yard = build_yard(scenario)
+    draw_yard(ax, scenario, yard)
     draw_slot(ax, sl.x_m, sl.y_m, sl.heading_deg, sl.width_m, sl.depth_m)
     ax.plot(path.x, path.y, color="k", linestyle="--", linewidth=1.2, label="planned path")
     ax.plot(result.state[:, 0], result.state[:, 1], color=TRACTOR_COLOUR, linewidth=1.5,
@@ -103,8 +123,20 @@ def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,
     picks = np.searchsorted(travelled, np.arange(0.0, travelled[-1] + 1e-9, 12.0))
     draw_bodies(ax, result.state[np.unique(np.minimum(picks, len(travelled) - 1))], params,
                 alpha=0.25)
+    _mark_least(ax, result, params, yard)
     ax.legend(loc="upper left", fontsize=7)
     return fig
+
+
+def _mark_least(ax: Any, result: TrackResult, params: VehicleParams,
+                yard: Any) -> np.ndarray:
+    """Mark the point of least clearance; return the marked points (k, 2) for the limits."""
+    least = least_clearance(result.state, params, yard)
+    certified = None if result.clearance is None else float(result.clearance.min_m)
+    draw_least_clearance(ax, least, certified)
+    if least is None:
+        return np.zeros((0, 2))
+    return np.array([least.body_point, least.obstacle_point])
 
 
 def figure_path_profiles(path: SampledPath, min_radius_m: float) -> Figure:
@@ -220,10 +252,16 @@ def write_gif(out: Path, scenario: Scenario, params: VehicleParams, path: Sample
 
     fig, ax = plane_axes(f"{scenario.name}", figsize=(5.5, 6.5))
     sl = scenario.slot
+    yard = build_yard(scenario)
+    draw_yard(ax, scenario, yard)
     draw_slot(ax, sl.x_m, sl.y_m, sl.heading_deg, sl.width_m, sl.depth_m)
+    marked = _mark_least(ax, result, params, yard)
     ax.plot(path.x, path.y, color="k", linestyle="--", linewidth=1.0)
-    xs = np.concatenate([result.state[:, 0], path.x])
-    ys = np.concatenate([result.state[:, 1], path.y, [sl.y_m - sl.depth_m]])
+    fronts = result.state[:, :2] + params.tractor.front_m * np.column_stack(
+        [np.cos(result.state[:, 2]), np.sin(result.state[:, 2])])
+    xs = np.concatenate([result.state[:, 0], path.x, marked[:, 0]])
+    ys = np.concatenate([result.state[:, 1], path.y, [sl.y_m - sl.depth_m], fronts[:, 1],
+                         marked[:, 1]])
     ax.set_aspect("equal", adjustable="box")  # fixed limits: the frame must not move
     ax.set_xlim(xs.min() - 15, xs.max() + 15)
     ax.set_ylim(ys.min() - 5, ys.max() + 5)

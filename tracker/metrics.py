@@ -57,7 +57,8 @@ class TrackMetrics:
     straighten_end_hitch_deg: float
     """Hitch angle when straightening ended (at rest, before reversing)."""
     reverse_max_lateral_m: float
-    """Reverse leg: max |lateral offset| of the trailer axle from the slot line."""
+    """Reverse leg: max |lateral offset| of the trailer axle from the slot line (with legs:
+    from the planned trailer-axle path of the reverse legs)."""
     final_lateral_error_m: float
     """At the end: trailer axle's signed lateral offset from the slot centre line."""
     final_heading_error_deg: float
@@ -115,7 +116,8 @@ def thin_by_distance(states: np.ndarray, lengths: Any, spacing_m: float = 0.2) -
 
 def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phases: np.ndarray,
                     solve_times: np.ndarray, fallbacks: np.ndarray, reference: Reference,
-                    phase_end: dict[str, int], envelope: BaseGeometry | None) -> TrackMetrics:
+                    phase_end: dict[str, int], envelope: BaseGeometry | None,
+                    true_lengths: Any = None) -> TrackMetrics:
     """Metrics of a run.
 
     Parameters
@@ -130,6 +132,9 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
         Index into ``states`` at which each finished phase ended.
     envelope
         Swept envelope of the run (None: clearance NaN).
+    true_lengths
+        (L0, a, L1) of the true vehicle (the plant's): the final pose errors are those of
+        the real trailer axle. None: the model's.
     """
     del t  # the metrics are per sample; times are kept in the signature for clarity
     lengths = reference.lengths
@@ -150,9 +155,10 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
                         if "straighten" in phase_end else math.nan)
     rev = np.flatnonzero(phases == "reverse")
     axle = trailer_axle(states, lengths)
-    rev_lat = np.abs(slot.lateral(axle[rev + 1])) if rev.size else np.zeros(0)
+    rev_lat = _reverse_lateral(axle[rev + 1], reference) if rev.size else np.zeros(0)
     final = states[-1]
-    final_axle = axle[-1]
+    final_axle = trailer_axle(states[-1], reference.lengths if true_lengths is None
+                              else true_lengths)
     rear_station = float(slot.station(final_axle)) - reference.params.trailer.rear_overhang_m
     stop_station = reference.stop_station - reference.params.trailer.rear_overhang_m
     times_ms = np.asarray(solve_times, dtype=float) * 1e3
@@ -179,6 +185,16 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
         fallbacks=int(np.sum(fallbacks)),
         min_wall_clearance_m=float(clearance),
     )
+
+
+def _reverse_lateral(axle: np.ndarray, reference: Reference) -> np.ndarray:
+    """Distance of the trailer axle from where it should be while reversing: the slot line,
+    or with legs the planned trailer-axle path of the reverse legs."""
+    if not reference.legs:
+        return np.asarray(np.abs(reference.slot.lateral(axle)))
+    planned = [trailer_axle(leg.states(leg.s), reference.lengths) for leg in reference.legs
+               if leg.direction == "reverse"]
+    return np.min([point_to_polyline_distance(axle, p) for p in planned], axis=0)
 
 
 def _wrap(angle: float) -> float:

@@ -7,6 +7,7 @@ value comes from a fixed set, lists the allowed values.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -138,6 +139,16 @@ def _reverse_weights() -> PhaseWeights:
     )
 
 
+def _reverse_leg_weights() -> PhaseWeights:
+    # A curved reverse leg: the planned hitch is the model's; a trailer of another length
+    # needs another hitch on the same trailer path, so along the horizon only the trailer's
+    # pose is weighed and the model picks the hitch; the terminal weights (the reverse
+    # phase's) still ask for the planned hitch and steering at the horizon's end.
+    rev = _reverse_weights()
+    return PhaseWeights(Q_p=dataclasses.replace(rev.Q_p, hitch=0.0, steer=0.0), R_p=rev.R_p,
+                        Q_t=rev.Q_t, R_t=rev.R_t)
+
+
 @dataclass(frozen=True)
 class TrackerWeights:
     """Weights per phase of the manoeuvre."""
@@ -148,6 +159,9 @@ class TrackerWeights:
     """Straightening: the tractor drives on along the slot line, the trailer lines up."""
     reverse: PhaseWeights = field(default_factory=_reverse_weights)
     """Reverse: the trailer axle follows the slot line into the slot."""
+    reverse_leg: PhaseWeights = field(default_factory=_reverse_leg_weights)
+    """Reverse legs of a manoeuvre with cusps (the alley dock): the trailer axle follows
+    the plan's curved trailer path (:meth:`TrackerSettings.for_legs`)."""
 
     def for_phase(self, phase: str) -> PhaseWeights:
         """The weights of ``phase`` (one of :data:`PHASES`)."""
@@ -220,6 +234,9 @@ class TrackerSettings:
     heading error to the slot line are both below this."""
     straighten_max_distance_m: float = 30.0
     """Straightening ends after at most this distance along the slot line (0: no straighten)."""
+    straighten_allowance_m: float = 3.0
+    """With a planned straighten extension: straightening ends at most this far beyond the
+    plan's cusp (and never closer to the yard's obstacles or boundary than its clearance)."""
     stop_margin_m: float = 0.5
     """The trailer's rear edge stops this far before the slot's back wall (depth − margin)."""
     phase_timeout_s: float = 15.0
@@ -265,7 +282,8 @@ class TrackerSettings:
         if self.reference_accel_fraction > 1.0:
             raise ValueError(f"{owner}.reference_accel_fraction must be in (0, 1], "
                              f"got {self.reference_accel_fraction!r}")
-        for name in ("speed_margin", "straighten_max_distance_m", "stop_margin_m"):
+        for name in ("speed_margin", "straighten_max_distance_m", "straighten_allowance_m",
+                     "stop_margin_m"):
             _finite(owner, name, getattr(self, name), minimum=0.0)
         for name in ("straighten_hitch_deg", "phase_timeout_s", "max_time_s", "standstill_mps"):
             _finite(owner, name, getattr(self, name), minimum=0.0, strict=True)
@@ -287,6 +305,12 @@ class TrackerSettings:
         rev = (params.reverse_speed_mps if self.reverse_speed_kmh is None
                else self.reverse_speed_kmh / 3.6)
         return float(fwd), float(rev)
+
+    def for_legs(self) -> TrackerSettings:
+        """The controller's settings for a manoeuvre driven as legs: its reverse phase
+        weighted by :attr:`TrackerWeights.reverse_leg` (the paper's phases keep theirs)."""
+        w = self.weights
+        return dataclasses.replace(self, weights=dataclasses.replace(w, reverse=w.reverse_leg))
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
