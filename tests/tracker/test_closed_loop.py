@@ -96,7 +96,11 @@ def test_speed_limits_hold_with_mismatch_and_noise(params: VehicleParams) -> Non
     plant = Plant(params, start_state(path), Mismatch(trailer_wheelbase_scale=1.1),
                   Noise(position_m=0.02, heading_deg=0.2), seed=3)
     result = run(ref, tracker, plant, envelope=False)
-    assert result.status == "parked", result.reason
+    # The run completes; the parked checks judge the true (10 % longer) trailer, which the
+    # controller's model stops 0.1·L1 deep of the stop position: only `stop` may fail.
+    assert result.status in ("parked", "not_parked"), result.reason
+    assert {k for k, ok in result.checks.items() if not ok} <= {"stop"}
+    assert abs(result.metrics.final_stop_error_m + 0.1 * params.trailer_wheelbase_m) < 0.1
     _assert_speed_limits(result, params, settings)
 
 
