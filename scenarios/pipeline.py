@@ -22,7 +22,7 @@ from scenarios.convert import (
 )
 from scenarios.loader import load
 from scenarios.schema import Scenario
-from scenarios.yard_build import build_yard
+from scenarios.yard_build import build_yard, yard_slot
 from tracker.closed_loop import TrackResult, run
 from tracker.legs import Leg
 from tracker.nmpc import NmpcTracker
@@ -47,9 +47,8 @@ def sampled_path(result: PlanResult, ds: float = SAMPLE_DS_M) -> SampledPath:
 
 
 def slot_of(scenario: Scenario) -> Slot:
-    sl = scenario.slot
-    return Slot(x_m=sl.x_m, y_m=sl.y_m, heading_deg=sl.heading_deg, width_m=sl.width_m,
-                depth_m=sl.depth_m)
+    """The scenario's target slot (the one :class:`vehicle.yard.Slot`)."""
+    return yard_slot(scenario)
 
 
 _TRACKERS: dict[str, NmpcTracker] = {}

@@ -24,11 +24,9 @@ import numpy as np
 
 from tracker.room import straighten_room
 from tracker.settings import PHASES, TrackerSettings
-from vehicle.geometry import slot_walls
 from vehicle.kinematics import trailer_axle
 from vehicle.params import VehicleParams
-from vehicle.yard import Slot as YardSlot
-from vehicle.yard import Yard
+from vehicle.yard import Slot, Yard
 
 if TYPE_CHECKING:
     from tracker.legs import Leg
@@ -114,66 +112,6 @@ class SampledPath:
         q = np.clip(np.asarray(s, dtype=float), self.s[0], self.s[-1])
         return (np.interp(q, self.s, self.x), np.interp(q, self.s, self.y),
                 np.interp(q, self.s, self.heading), np.interp(q, self.s, self.curvature))
-
-
-@dataclass(frozen=True)
-class Slot:
-    """A perpendicular parking slot.
-
-    The entrance centre is (x_m, y_m); ``heading_deg`` points *out* of the slot, the way a
-    truck parked in it faces. The slot runs ``depth_m`` back from the entrance.
-    """
-
-    x_m: float = 0.0
-    """x of the entrance centre [m]."""
-    y_m: float = 0.0
-    """y of the entrance centre [m]."""
-    heading_deg: float = 90.0
-    """Direction out of the slot [deg]."""
-    width_m: float = 3.6
-    """Width between the side walls [m]."""
-    depth_m: float = 16.0
-    """Entrance to back wall [m]."""
-
-    def __post_init__(self) -> None:
-        for name in ("x_m", "y_m", "heading_deg", "width_m", "depth_m"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value):
-                raise ValueError(f"Slot.{name} must be a finite number, got {value!r}")
-        for name in ("width_m", "depth_m"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"Slot.{name} must be > 0, got {getattr(self, name)!r}")
-
-    @property
-    def heading_rad(self) -> float:
-        """Direction out of the slot [rad]."""
-        return math.radians(self.heading_deg)
-
-    @property
-    def direction(self) -> np.ndarray:
-        """Unit vector out of the slot along its centre line."""
-        return np.array([math.cos(self.heading_rad), math.sin(self.heading_rad)])
-
-    def station(self, points: Any) -> np.ndarray:
-        """Signed distance along the centre line from the entrance (positive: outside)."""
-        p = np.asarray(points, dtype=float)
-        d = self.direction
-        return (p[..., 0] - self.x_m) * d[0] + (p[..., 1] - self.y_m) * d[1]
-
-    def lateral(self, points: Any) -> np.ndarray:
-        """Signed offset from the centre line (positive: left of the outward direction)."""
-        p = np.asarray(points, dtype=float)
-        return (-(p[..., 0] - self.x_m) * self.direction[1]
-                + (p[..., 1] - self.y_m) * self.direction[0])
-
-    def point(self, station: Any) -> np.ndarray:
-        """Points on the centre line at ``station`` (..., 2)."""
-        st = np.asarray(station, dtype=float)[..., None]
-        return np.array([self.x_m, self.y_m]) + st * self.direction
-
-    def walls(self) -> tuple[Any, Any]:
-        """The two side walls as shapely LineStrings (vehicle.geometry.slot_walls)."""
-        return slot_walls(self.x_m, self.y_m, self.heading_deg, self.width_m, self.depth_m)
 
 
 @dataclass(frozen=True)
@@ -432,9 +370,8 @@ class Reference:
         room the yard leaves along the slot line; :meth:`straighten_more` may add the
         allowance beyond the cusp."""
         s = self.settings
-        sl = self.slot
-        line = YardSlot(sl.x_m, sl.y_m, sl.heading_deg, sl.width_m, sl.depth_m)
-        room = straighten_room(line, self.yard, self.params, start, s.straighten_max_distance_m)
+        room = straighten_room(self.slot, self.yard, self.params, start,
+                               s.straighten_max_distance_m)
         self.straighten_room_m = room
         if self.yard is not None and not self.yard.is_empty:
             self.straighten_limit_station = start + room

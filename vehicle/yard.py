@@ -36,6 +36,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from vehicle.geometry import slot_walls
 from vehicle.params import VehicleParams
 
 __all__ = ["BOUNDARY", "Obstacle", "Slot", "StartOverlap", "Yard", "YardError", "box_polygon",
@@ -71,27 +72,35 @@ def box_polygon(x_m: float, y_m: float, heading_deg: float, length_m: float,
 
 @dataclass(frozen=True)
 class Slot:
-    """The target stall: entrance centre (x, y), heading pointing *out* of it, width, depth (m).
+    """The target stall, the one description of it shared by planner, tracker and scenarios.
 
-    A truck parked in it faces ``heading_deg``; its back wall lies ``depth_m`` behind the
-    entrance along the centre line.
+    The entrance centre is (x_m, y_m); ``heading_deg`` points *out* of the slot, the way a
+    truck parked in it faces. The slot runs ``depth_m`` back from the entrance to its back wall.
     """
 
-    x_m: float
-    y_m: float
-    heading_deg: float
-    width_m: float
-    depth_m: float
+    x_m: float = 0.0
+    """x of the entrance centre [m]."""
+    y_m: float = 0.0
+    """y of the entrance centre [m]."""
+    heading_deg: float = 90.0
+    """Direction out of the slot [deg]."""
+    width_m: float = 3.6
+    """Width between the side walls [m]."""
+    depth_m: float = 16.0
+    """Entrance to back wall [m]."""
 
     def __post_init__(self) -> None:
         for name in ("x_m", "y_m", "heading_deg", "width_m", "depth_m"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"Slot.{name} must be finite")
-        if not (self.width_m > 0.0 and self.depth_m > 0.0):
-            raise ValueError("Slot.width_m and Slot.depth_m must be > 0")
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not math.isfinite(value):
+                raise ValueError(f"Slot.{name} must be a finite number, got {value!r}")
+        for name in ("width_m", "depth_m"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"Slot.{name} must be > 0, got {getattr(self, name)!r}")
 
     @property
     def heading_rad(self) -> float:
+        """Direction out of the slot [rad]."""
         return math.radians(self.heading_deg)
 
     @property
@@ -108,6 +117,23 @@ class Slot:
         """World point ``along`` metres out of the entrance and ``side`` metres to its left."""
         return np.array([self.x_m, self.y_m]) + along * self.direction + side * self.normal
 
+    def station(self, points: Any) -> np.ndarray:
+        """Signed distance along the centre line from the entrance (positive: outside)."""
+        p = np.asarray(points, dtype=float)
+        d = self.direction
+        return (p[..., 0] - self.x_m) * d[0] + (p[..., 1] - self.y_m) * d[1]
+
+    def lateral(self, points: Any) -> np.ndarray:
+        """Signed offset from the centre line (positive: left of the outward direction)."""
+        p = np.asarray(points, dtype=float)
+        return (-(p[..., 0] - self.x_m) * self.direction[1]
+                + (p[..., 1] - self.y_m) * self.direction[0])
+
+    def point(self, station: Any) -> np.ndarray:
+        """Points on the centre line at ``station`` (..., 2)."""
+        st = np.asarray(station, dtype=float)[..., None]
+        return np.array([self.x_m, self.y_m]) + st * self.direction
+
     def polygon(self, side_offset: float = 0.0) -> np.ndarray:
         """Corners (4, 2), counter-clockwise, of the slot (or of a stall beside it)."""
         h = self.width_m / 2
@@ -115,6 +141,10 @@ class Slot:
                          self.to_world(0.0, side_offset - h),
                          self.to_world(0.0, side_offset + h),
                          self.to_world(-self.depth_m, side_offset + h)])
+
+    def walls(self) -> tuple[Any, Any]:
+        """The two side walls as shapely LineStrings (left, right as ``slot_walls`` gives)."""
+        return slot_walls(self.x_m, self.y_m, self.heading_deg, self.width_m, self.depth_m)
 
 
 @dataclass(frozen=True)
