@@ -1,0 +1,8 @@
+"""Certified paths: curve families, certificates, Dubins bounds, the planning NLP/OCPs, plan()."""
+
+from planner.legs import Leg, LegSamples
+from planner.plan import PlanError, PlanResult, plan
+from planner.settings import PlanSettings, PlanTask, Weights
+
+__all__ = ["Leg", "LegSamples", "PlanError", "PlanResult", "PlanSettings", "PlanTask",
+           "Weights", "plan"]
