@@ -92,18 +92,22 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return paper_cmd.run(args)
 
 
-def _print_track(outcome: CaseOutcome) -> None:
+def _print_plan(outcome: CaseOutcome) -> None:
     p = outcome.plan
-    if p.success:
-        print(f"plan     {p.model}/{p.continuity}: {p.status}; length {p.length_m:.2f} m "
-              f"(Dubins bound {p.lower_bound_length_m:.2f} m, ratio {p.length_ratio:.4f}), "
-              f"certified R_min {p.min_radius_m:.2f} m, {outcome.plan_time_s:.2f} s")
-        if p.legs and math.isfinite(p.clearance_m):
-            print(f"legs     {', '.join(f'{g.direction} {g.length_m:.2f} m' for g in p.legs)}; "
-                  f"certified clearance {p.clearance_m:.3f} m, max |hitch| "
-                  f"{p.max_hitch_deg:.2f}°")
-    else:
+    if not p.success:
         print(f"plan     {p.model}/{p.continuity}: {p.status} after {outcome.plan_time_s:.2f} s")
+        return
+    bound = (f" (Dubins bound {p.lower_bound_length_m:.2f} m, ratio {p.length_ratio:.4f})"
+             if math.isfinite(p.lower_bound_length_m) else "")
+    print(f"plan     {p.model}/{p.continuity}: {p.status}; length {p.length_m:.2f} m{bound}, "
+          f"certified R_min {p.min_radius_m:.2f} m, {outcome.plan_time_s:.2f} s")
+    if p.legs and math.isfinite(p.clearance_m):
+        print(f"legs     {', '.join(f'{g.direction} {g.length_m:.2f} m' for g in p.legs)}; "
+              f"certified clearance {p.clearance_m:.3f} m, max |hitch| {p.max_hitch_deg:.2f}°")
+
+
+def _print_track(outcome: CaseOutcome) -> None:
+    _print_plan(outcome)
     tr = outcome.tracking
     if tr is None:
         print(f"track    not run: {outcome.reason}")
@@ -112,15 +116,19 @@ def _print_track(outcome: CaseOutcome) -> None:
     print(f"forward  cross-track max {m.forward_max_cross_track_m:.3f} m, RMS "
           f"{m.forward_rms_cross_track_m:.3f} m; end {m.forward_end_position_error_m:.3f} m, "
           f"{m.forward_end_heading_error_deg:.2f}°")
+    # the slot-wall envelope check applies where the truck reverses straight in (not to legs)
+    walls = (f", wall clearance {m.min_wall_clearance_m:.2f} m" if "clearance" in tr.checks
+             else "")
     print(f"reverse  trailer lateral {m.final_lateral_error_m:.3f} m, heading "
           f"{m.final_heading_error_deg:.2f}°, stop {m.final_stop_error_m:.3f} m; max |hitch| "
-          f"{m.max_hitch_deg:.1f}°, wall clearance {m.min_wall_clearance_m:.2f} m")
+          f"{m.max_hitch_deg:.1f}°{walls}")
     if tr.clearance is not None:
         c = tr.clearance
         worst = min(c.by_obstacle_m, key=c.by_obstacle_m.__getitem__, default="-")
+        room = (f"; straighten room {tr.straighten_room_m:.2f} m"
+                if math.isfinite(tr.straighten_room_m) else "")
         print(f"yard     driven clearance {c.min_m:.3f} m (certified; least to {worst}), "
-              f"contact {'yes' if c.contact else 'no'}; straighten room "
-              f"{tr.straighten_room_m:.2f} m")
+              f"contact {'yes' if c.contact else 'no'}{room}")
     print(f"nmpc     {len(tr.inputs)} steps, median {m.step_time_median_ms:.1f} ms, p99 "
           f"{m.step_time_p99_ms:.1f} ms, fallbacks {m.fallbacks}; {outcome.track_time_s:.1f} s")
     print(f"status   {tr.status}: {tr.reason}")
