@@ -414,12 +414,14 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
                                if sol.return_status == "Solve_Succeeded" else "acceptable",
                                _reason(out, task, settings), iterations, t0)
             if "clearance" in out.failed and task.yard is not None:
-                margin += (task.yard.clearance_m - out.cert.clearance_m) + 0.01
                 names = set(out.cert.blocking(task))
-                chosen = chosen + [i for i, pc in enumerate(pieces)
-                                   if pc.name in names and i not in chosen]
-                if BOUNDARY in names:
+                added = [i for i, pc in enumerate(pieces) if pc.name in names and i not in chosen]
+                more_planes = BOUNDARY in names and planes.shape[0] < all_planes.shape[0]
+                chosen = chosen + added
+                if more_planes:
                     planes = all_planes
+                if not added and not more_planes:  # constrained and still short: between nodes
+                    margin += (task.yard.clearance_m - out.cert.clearance_m) + 0.01
             if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
                 z_max *= 1.0 - 10 * _Z_MARGIN
                 u_max *= 1.0 - 10 * _U_MARGIN

@@ -54,7 +54,7 @@ def test_dock_alley_plans_one_cusp_certified(docked: tuple[PlanTask, PlanResult]
     assert [leg.direction for leg in res.legs] == ["forward", "reverse"]
     assert res.clearance_m >= 0.3
     assert res.max_hitch_deg <= VEHICLE.max_hitch_deg
-    assert res.min_radius_m >= task.min_radius_m * (1 - 1e-4)
+    assert res.min_radius_m >= task.min_radius_m  # certified, no slack
     assert res.length_m == pytest.approx(sum(leg.length_m for leg in res.legs))
     # the cusp: the reverse leg starts where the forward leg ends, bodies as they were
     f, r = res.legs[0].samples, res.legs[1].samples
@@ -142,6 +142,15 @@ def test_mirrored_start_plans() -> None:
     assert res.clearance_m >= 0.3
     end = alley_end_errors(_last_state(res), SLOT, VEHICLE, 0.5)
     assert abs(end.lateral_m) <= 0.01 and abs(end.hitch_rad) <= math.radians(1.0)
+
+
+def test_a_wall_the_seed_stays_clear_of_is_added_not_paid_as_margin() -> None:
+    # From 21 m out the seed keeps far from the apron wall, so its half-plane is pruned; the
+    # solution then crosses it, and the certificate's shortfall must add the wall back to the
+    # OCP rather than raise the margin by metres (which made this start "infeasible").
+    res = plan(_task(x=-25.0, y=21.0), ALLEY)
+    assert res.success, res.reason
+    assert res.clearance_m >= 0.3 and res.clearance_by_obstacle_m["boundary"] >= 0.3
 
 
 def test_too_shallow_apron_is_infeasible_with_a_reason() -> None:
