@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -35,6 +34,7 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
+from planner.ipopt_run import run_ipopt
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 
@@ -265,19 +265,14 @@ class AlleyOcp:
                               [400.0, 400.0], np.full(n_lines, inf)])
         lbg = np.zeros(self.n_eq + self.n_col)
         ubg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_col, inf)])
-        t = time.perf_counter()
-        sol = self._solver(x0=np.clip(w0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        elapsed = time.perf_counter() - t
-        stats = self._solver.stats()
-        w = np.asarray(sol["x"].full()).ravel()
-        nodes, inputs, lengths, _ = self.unpack(w)
-        status = str(stats.get("return_status", "unknown"))
-        ok = (status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-              and bool(np.all(np.isfinite(w))))
-        return AlleySolution(w=w, nodes=(nodes[0], nodes[1]), inputs=(inputs[0], inputs[1]),
+        run = run_ipopt(self._solver, x0=np.clip(w0, lbx, ubx), p=p, lbx=lbx, ubx=ubx,
+                        lbg=lbg, ubg=ubg)
+        nodes, inputs, lengths, _ = self.unpack(run.w)
+        return AlleySolution(w=run.w, nodes=(nodes[0], nodes[1]),
+                             inputs=(inputs[0], inputs[1]),
                              lengths=(float(lengths[0]), float(lengths[1])),
-                             return_status=status, solver_success=ok,
-                             iterations=int(stats.get("iter_count", 0)), solve_time_s=elapsed)
+                             return_status=run.return_status, solver_success=run.success,
+                             iterations=run.iterations, solve_time_s=run.time_s)
 
 
 _CACHE: dict[tuple[Any, ...], AlleyOcp] = {}

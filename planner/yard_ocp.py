@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -44,6 +43,7 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
+from planner.ipopt_run import run_ipopt
 from planner.settings import PlanTask, Weights
 from planner.smooth_ocp import OcpSolution
 from vehicle.kinematics import trailer_heading_slope
@@ -243,20 +243,13 @@ class YardOcp:
         p[len(_SCALARS) + self._n_geom:] = self.unpack(w0)[3].ravel()
         lbg = np.zeros(self.n_dyn + self.n_col)
         ubg = np.concatenate([np.zeros(self.n_dyn), np.full(self.n_col, inf)])
-        t = time.perf_counter()
-        sol = self._solver(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        elapsed = time.perf_counter() - t
-        stats = self._solver.stats()
-        w = np.asarray(sol["x"].full()).ravel()
-        nodes, u, total, lines = self.unpack(w)
-        status = str(stats.get("return_status", "unknown"))
-        ok = (status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-              and bool(np.all(np.isfinite(w))))
+        run = run_ipopt(self._solver, x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        nodes, u, total, lines = self.unpack(run.w)
         four = np.column_stack([nodes[:, :3], nodes[:, 3] / r])
-        ocp = OcpSolution(x=w, nodes=four, sharpness=u * float(p[_Q["sigma"]]),
-                          length_m=total, objective=float(sol["f"]), return_status=status,
-                          solver_success=ok, iterations=int(stats.get("iter_count", 0)),
-                          solve_time_s=elapsed)
+        ocp = OcpSolution(x=run.w, nodes=four, sharpness=u * float(p[_Q["sigma"]]),
+                          length_m=total, objective=run.objective,
+                          return_status=run.return_status, solver_success=run.success,
+                          iterations=run.iterations, solve_time_s=run.time_s)
         return YardSolution(ocp=ocp, hitch=nodes[:, 4].copy(), lines=lines.copy())
 
 
