@@ -214,6 +214,11 @@ class NmpcTracker:
             self._sqrt_weights[ph] = np.concatenate(
                 [np.sqrt(wts.Q_p.as_tuple()), np.sqrt(wts.R_p.as_tuple()),
                  np.sqrt(wts.Q_t.as_tuple()), np.sqrt(wts.R_t.as_tuple())])
+        self._p = np.zeros(self._np)  # the parameter vector, rewritten in full every step
+        # Each phase's bounds, built once (read only): (speed limits, lbx, ubx).
+        self._phase_bounds: dict[str, tuple[tuple[float, float], np.ndarray, np.ndarray]] = {}
+        if self._c_step is not None:
+            self._c_step.pin(self._p)
         self._w: np.ndarray | None = None
         self._lam: tuple[np.ndarray, np.ndarray] | None = None  # IPOPT's (lam_x, lam_g)
         self._phase: str | None = None
@@ -397,8 +402,9 @@ class NmpcTracker:
         return self._failures
 
     def _pack(self, x0: np.ndarray, v_prev: float, ref: RefWindow, phase: str) -> np.ndarray:
-        sl, n1 = self._pslices, self.N + 1
-        p = np.zeros(self._np)
+        """The step's parameter vector, in a buffer reused by every step (valid until the
+        next call)."""
+        sl, n1, p = self._pslices, self.N + 1, self._p
         p[sl["x0"]] = x0
         p[sl["v_prev"]] = v_prev
         for name, arr, i in (("tractor", ref.tractor, 2), ("trailer", ref.trailer, 3)):
@@ -406,15 +412,26 @@ class NmpcTracker:
             block[:] = arr
             # Unwrap the reference headings onto the measured ones (errors are plain
             # differences).
-            block[:, 2] += 2 * math.pi * np.round((x0[i] - block[0, 2]) / (2 * math.pi))
+            # (Python's round, like numpy's, rounds halves to even.)
+            block[:, 2] += 2 * math.pi * round((float(x0[i]) - float(block[0, 2]))
+                                               / (2 * math.pi))
         p[sl["hitch"]], p[sl["steer"]], p[sl["speed"]] = ref.hitch, ref.steer, ref.speed
         p[sl["Qp"].start:sl["Rt"].stop] = self._sqrt_weights[phase]
         return p
 
     def _bounds(self, phase: str) -> tuple[np.ndarray, np.ndarray]:
+        """The phase's bounds of w (read only, built once per phase and speed limits)."""
+        limits = self.speed_limits[phase]
+        cached = self._phase_bounds.get(phase)
+        if cached is not None and cached[0] == limits:
+            return cached[1], cached[2]
         lbx, ubx = self._lbx.copy(), self._ubx.copy()
-        lo, hi = self.speed_limits[phase]
-        lbx[self._iu[:, 0]], ubx[self._iu[:, 0]] = lo, hi
+        lbx[self._iu[:, 0]], ubx[self._iu[:, 0]] = limits
+        for arr in (lbx, ubx):
+            arr.flags.writeable = False
+            if self._c_step is not None:
+                self._c_step.pin(arr)
+        self._phase_bounds[phase] = (limits, lbx, ubx)
         return lbx, ubx
 
     def _step_model(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -490,21 +507,26 @@ class NmpcTracker:
         p = self._pack(x0, v_prev, ref, phase)
         lbx, ubx = self._bounds(phase)
         cold = self._w is None or phase != self._phase
-        if self._c_step is not None:  # 'rti-c': the same warm start, in C
-            guess = self._c_step.guess(None if cold else self._w, p, lbx, ubx)
+        if self._c_step is not None:  # 'rti-c': warm start and iterations in one C call
+            t0 = time.perf_counter()
+            try:
+                w, success, status, iters = self._solve_c(p, lbx, ubx, cold)
+            except Exception as exc:  # a solver crash is a failed step, never a crashed loop
+                w, success, status, iters = self._c_step.guess_out, False, f"exception: {exc}", 0
+            guess = self._c_step.guess_out
         else:
             guess = self._initial_guess(x0, ref) if cold else self._shifted(self._w)  # type: ignore[arg-type]
             guess[self._ix[0]] = x0
             # Keep the guess inside the bounds (the phase's speed sign may have changed).
             guess = np.clip(guess, lbx, ubx)
-        t0 = time.perf_counter()
-        try:
-            w, success, status, iters = self._solve(guess, p, lbx, ubx, cold)
-        except Exception as exc:  # a solver crash is a failed step, never a crashed loop
-            w, success, status, iters = guess, False, f"exception: {exc}", 0
+            t0 = time.perf_counter()
+            try:
+                w, success, status, iters = self._solve(guess, p, lbx, ubx, cold)
+            except Exception as exc:  # a solver crash is a failed step, never a crashed loop
+                w, success, status, iters = guess, False, f"exception: {exc}", 0
         elapsed = time.perf_counter() - t0
         self.n_solves += 1
-        if success and np.all(np.isfinite(w)):
+        if success and np.isfinite(w).all():
             self._failures = 0
             self._w, self._phase = w, phase
             u = w[self._iu[0]].copy()
@@ -523,14 +545,30 @@ class NmpcTracker:
                 w = self._w
                 u = w[self._iu[0]].copy()
             else:
-                w = guess
+                w = guess.copy()  # (rti-c: the guess buffer is reused)
                 v = float(v_prev) if math.isfinite(v_prev) else 0.0
                 u = np.array([math.copysign(max(0.0, abs(v) - self.accel * self.dt), v), 0.0])
             fallback = True
         return StepResult(u=u, success=success, status=status, iterations=iters,
                           solve_time_s=elapsed, fallback=fallback,
                           consecutive_failures=self._failures,
-                          states=w[self._ix].copy(), inputs=w[self._iu].copy())
+                          states=w[self._ix], inputs=w[self._iu])  # (indexing copies)
+
+    def _solve_c(self, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+                 cold: bool) -> tuple[np.ndarray, bool, str, int]:
+        """'rti-c': the warm start and the RTI iterations in C; a step that fails there is
+        redone by the Python chain (:meth:`_rti`) from the same warm start."""
+        from tracker.rti_c import solved_status
+
+        iterations = self.settings.rti_warmup_iterations if cold else 1
+        lam = None if cold else self._lam
+        flag, w, it, codes = self._c_step.iterate(None if cold else self._w, p, lbx, ubx, lam,
+                                                  iterations)
+        if flag == 0 and (status := solved_status(codes)) is not None:
+            self._lam = (self._c_step.lam_x.copy(), self._c_step.lam_a.copy())
+            return w, True, status, it
+        # Failed in C: the chain repeats it and adds the OSQP retry.
+        return self._rti(self._c_step.guess_out.copy(), p, lbx, ubx, iterations, lam)
 
     def _solve(self, guess: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
                cold: bool) -> tuple[np.ndarray, bool, str, int]:
@@ -588,14 +626,6 @@ class NmpcTracker:
     def _rti(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
              iterations: int,
              lam: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, bool, str, int]:
-        if self._c_step is not None:  # 'rti-c': the same iterations in C, one call
-            from tracker.rti_c import solved_status
-
-            flag, w_c, it, codes = self._c_step.iterate(w, p, lbx, ubx, lam, iterations)
-            if flag == 0 and (c_status := solved_status(codes)) is not None:
-                self._lam = (self._c_step.lam_x.copy(), self._c_step.lam_a.copy())
-                return w_c, True, c_status, it
-            # Failed in C: the chain below repeats it and adds the OSQP retry.
         status = "not run"
         name = self.settings.qp_solver
         qd, qp_io = self._qpd_io, self._qp_io

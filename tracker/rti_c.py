@@ -4,7 +4,7 @@ The formulation, the warm start, the QP-step check and the fallback chain are th
 ``rti`` (:mod:`tracker.nmpc`). One shared library holds CasADi's generated C for the step's
 Functions and the hand-written step around them (``tracker/c/rti_step.c``, also what
 ``semipark export-tracker`` ships): the tracker calls the step's warm start and SQP iterations
-through ctypes (:class:`CStep`), one call each per control step. A step that fails there is
+through ctypes (:class:`CStep`) in one call per control step. A step that fails there is
 redone by the Python chain on the compiled Functions, which adds the OSQP retry (the rare
 path; CasADi generates no C for OSQP) and gives the same statuses as ``rti``. The generated
 qrqp gets one edit, a memo that skips refactorising an unchanged KKT matrix
@@ -59,13 +59,13 @@ def _address(arr: np.ndarray, size: int) -> int:
 class CStep:
     """The compiled step's warm start and SQP iterations, on preallocated buffers.
 
-    Arguments travel as raw addresses (checked by :func:`_address`): ctypes' array
-    conversions cost more than the warm start itself.
+    Arguments travel as raw addresses (checked by :func:`_address`, or registered once by
+    :meth:`pin`): ctypes' array conversions cost more than the warm start itself.
 
     Parameters
     ----------
     library
-        The shared library holding ``rti_guess`` and ``rti_iterate``.
+        The shared library holding ``rti_guess`` and ``rti_solve``.
     nw, ng, n_params
         Sizes of the decision vector, of the constraints and of the parameter vector.
     """
@@ -77,40 +77,70 @@ class CStep:
         self._guess = lib.rti_guess
         self._guess.restype = ctypes.c_int
         self._guess.argtypes = [_PTR] * 5
-        self._iterate = lib.rti_iterate
-        self._iterate.restype = ctypes.c_int
-        self._iterate.argtypes = [_PTR] * 9
+        self._solve = lib.rti_solve
+        self._solve.restype = ctypes.c_int
+        self._solve.argtypes = [_PTR] * 9
         self._nw, self._ng, self._np = nw, ng, n_params
+        self._pinned: dict[int, tuple[np.ndarray, int]] = {}
         self.lam_x, self.lam_a = np.zeros(nw), np.zeros(ng)
+        self.guess_out = np.zeros(nw)
+        """The warm start of the last :meth:`iterate` (what the Python chain redoes from)."""
+        # Two plans, alternating: the result of a step never overwrites the plan it
+        # starts from, which stays the fallback if the step fails.
+        self._plans = (np.zeros(nw), np.zeros(nw))
         self._ints = np.zeros(4, dtype=np.intc)  # have_lam, iterations, codes[2]
-        base = self._ints.__array_interface__["data"][0]
-        size = self._ints.itemsize
-        self._int_ptrs = (base, base + size, base + 2 * size)
-        self._lam_ptrs = (_address(self.lam_x, nw), _address(self.lam_a, ng))
+        for arr in (self.lam_x, self.lam_a, self.guess_out, *self._plans, self._ints):
+            self.pin(arr)
+
+    def pin(self, arr: np.ndarray) -> None:
+        """Check ``arr`` once and keep its address (and the array, so the address stays
+        valid): a pinned array is passed without a check. Arrays of ``nw``, ``ng`` or
+        ``n_params`` float64 values, or the int buffer."""
+        if arr.dtype == np.intc:
+            if not arr.flags.c_contiguous:
+                raise ValueError("expected a contiguous int array")
+            address: int = arr.__array_interface__["data"][0]
+        else:
+            sizes = {self._nw, self._ng, self._np}
+            address = _address(arr, arr.size if arr.size in sizes else -1)
+        self._pinned[id(arr)] = (arr, address)
+
+    def _at(self, arr: np.ndarray, size: int) -> int:
+        entry = self._pinned.get(id(arr))
+        if entry is not None and entry[0] is arr and arr.size == size:
+            return entry[1]
+        return _address(arr, size)
 
     def guess(self, w_prev: np.ndarray | None, p: np.ndarray, lbx: np.ndarray,
               ubx: np.ndarray) -> np.ndarray:
         """The warm start: ``w_prev`` shifted (None: cold), x_0 from ``p``, clipped."""
         nw = self._nw
         out = np.empty(nw)
-        prev = None if w_prev is None else _address(w_prev, nw)
-        self._guess(prev, _address(p, self._np), _address(lbx, nw), _address(ubx, nw),
+        prev = None if w_prev is None else self._at(w_prev, nw)
+        self._guess(prev, self._at(p, self._np), self._at(lbx, nw), self._at(ubx, nw),
                     _address(out, nw))
         return out
 
-    def iterate(self, w: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
-                lam: tuple[np.ndarray, np.ndarray] | None,
+    def iterate(self, w_prev: np.ndarray | None, p: np.ndarray, lbx: np.ndarray,
+                ubx: np.ndarray, lam: tuple[np.ndarray, np.ndarray] | None,
                 iterations: int) -> tuple[int, np.ndarray, int, tuple[int, int]]:
-        """Up to ``iterations`` SQP iterations from ``w`` (copied); the return code, the
-        iterate, the iterations done and the last QP's (warm, cold) attempt codes. On
-        success :attr:`lam_x`, :attr:`lam_a` hold the last QP's multipliers."""
+        """The warm start of :meth:`guess` (into :attr:`guess_out`), then up to
+        ``iterations`` SQP iterations from it, in one call; the return code, the iterate,
+        the iterations done and the last QP's (warm, cold) attempt codes. On success
+        :attr:`lam_x`, :attr:`lam_a` hold the last QP's multipliers. The iterate is one of
+        two buffers that alternate: it stays valid until the call after next."""
         nw, ints = self._nw, self._ints
-        out = np.array(w, dtype=np.float64)
+        plans = self._plans
+        out = plans[1] if w_prev is plans[0] else plans[0]
         if lam is not None:
             self.lam_x[:], self.lam_a[:] = lam
         ints[0], ints[1] = lam is not None, iterations
-        flag = self._iterate(_address(out, nw), _address(p, self._np), _address(lbx, nw),
-                             _address(ubx, nw), *self._lam_ptrs, *self._int_ptrs)
+        prev = None if w_prev is None else self._at(w_prev, nw)
+        pinned = self._pinned
+        flag = self._solve(prev, self._at(p, self._np), self._at(lbx, nw), self._at(ubx, nw),
+                           pinned[id(self.guess_out)][1], pinned[id(out)][1],
+                           pinned[id(self.lam_x)][1], pinned[id(self.lam_a)][1],
+                           pinned[id(ints)][1])
         return int(flag), out, int(ints[1]), (int(ints[2]), int(ints[3]))
 
 

@@ -181,6 +181,14 @@ int rti_iterate(casadi_real* w, const casadi_real* p, const casadi_real* lbx,
     return 0;
 }
 
+int rti_solve(const casadi_real* w_prev, const casadi_real* p, const casadi_real* lbx,
+              const casadi_real* ubx, casadi_real* guess, casadi_real* w, casadi_real* lam_x,
+              casadi_real* lam_a, int* ints) {
+    rti_guess(w_prev, p, lbx, ubx, guess);
+    memcpy(w, guess, sizeof(casadi_real) * RTI_NW);
+    return rti_iterate(w, p, lbx, ubx, lam_x, lam_a, ints, ints + 1, ints + 2);
+}
+
 void rti_reset(rti_memory* m) {
     memset(m, 0, sizeof *m);
     m->phase = -1;
