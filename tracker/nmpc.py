@@ -549,6 +549,8 @@ class NmpcTracker:
                 v = float(v_prev) if math.isfinite(v_prev) else 0.0
                 u = np.array([math.copysign(max(0.0, abs(v) - self.accel * self.dt), v), 0.0])
             fallback = True
+        # The QP keeps the bounds to its tolerance; the truck keeps them exactly.
+        u = np.clip(u, lbx[self._iu[0]], ubx[self._iu[0]])
         return StepResult(u=u, success=success, status=status, iterations=iters,
                           solve_time_s=elapsed, fallback=fallback,
                           consecutive_failures=self._failures,
