@@ -8,8 +8,8 @@ open-plane motion comes within :data:`PRUNE_M` of (boundary edges as segments). 
 ``clearance_m + margin``; the margin covers the motion between OCP nodes, the quintic fit and
 the certificate's own between-sample allowance. The chain is then certified exactly like the
 open-plane one (radius, sharpness, joints, ends) and its legs for hitch and clearance against
-*every* obstacle; a shortfall raises the margin by it (and adds any obstacle that was not
-constrained) and re-solves warm. If the direct solve fails, a homotopy on the required
+*every* obstacle; a shortfall adds the obstacles that were not constrained, or else raises
+the margin by it, and re-solves warm. If the direct solve fails, a homotopy on the required
 distance starts from one the seed already meets.
 """
 
@@ -196,9 +196,11 @@ def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
         if "clearance" in c.failed(task):
             if not _controllable(c, res.length_m):
                 break
-            margin += (yard.clearance_m - c.clearance_m) + 0.01
             names = set(c.blocking(task))
-            chosen += [i for i, pc in enumerate(pieces) if pc.name in names and i not in chosen]
+            added = [i for i, pc in enumerate(pieces) if pc.name in names and i not in chosen]
+            chosen += added
+            if not added:  # constrained and still short: the motion between nodes
+                margin += (yard.clearance_m - c.clearance_m) + 0.01
         if not res.success:  # radius or sharpness: more room for the quintic fit
             z_max *= 1.0 - 10 * _Z_MARGIN
             u_max *= 1.0 - 10 * _U_MARGIN
