@@ -91,7 +91,7 @@ def test_obstacle_on_the_path_is_avoided_and_certified(avoided):
     assert r.clearance_m >= 0.3
     assert set(r.clearance_by_obstacle_m) == {obstacle.name}
     assert r.clearance_by_obstacle_m[obstacle.name] == r.clearance_m
-    assert r.min_radius_m >= 15.0 * (1 - 1e-4)
+    assert r.min_radius_m >= 15.0  # certified, no slack
     assert r.max_hitch_deg <= VEHICLE.max_hitch_deg
     assert r.to_json_dict()["clearance_m"] == pytest.approx(r.clearance_m)
 
@@ -131,3 +131,13 @@ def test_dock_yard_with_boundary_and_parked_neighbours():
     assert r.clearance_m == min(r.clearance_by_obstacle_m.values()) >= 0.3
     # the reverse leg ends inside the slot, between the parked neighbours
     assert r.legs[1].samples.y_m[-1] < 0.0
+
+
+def test_a_box_deep_in_the_path_is_added_not_paid_as_margin():
+    # A 1.5 m box the open-plane motion's trailer sweeps through: the certificate's shortfall
+    # must bring it into the OCP, not raise the margin by metres (which made this infeasible).
+    box = Obstacle("deep", box_polygon(4.2, 30.0, 0.0, 1.5, 1.5))
+    res = plan(replace(PAPER, yard=_yard(box)))
+    assert res.success, res.reason
+    assert res.clearance_by_obstacle_m["deep"] >= 0.3
+    assert _dense_min_clearance(res, box) >= res.clearance_by_obstacle_m["deep"] - 2e-3
