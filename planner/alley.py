@@ -63,6 +63,7 @@ from planner.pieces import Piece, body_corners, bucket, near, padded
 from planner.plan import PlanResult, _verify
 from planner.settings import PlanSettings, PlanTask
 from planner.smooth_ocp import OcpSolution, quintic_chain
+from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Slot
 
@@ -124,12 +125,12 @@ def alley_end_errors(state: np.ndarray, slot: Slot, v: VehicleParams,
 def _hitch_along(psi0: float, z: np.ndarray, ds: float, r: float, v: VehicleParams,
                  direction: float) -> np.ndarray:
     """ψ along a seed path (Euler on the shared model's ODE; enough for a seed)."""
+    lengths = v.lengths
     psi = np.empty(z.size)
     psi[0] = psi0
     for k in range(z.size - 1):
-        kap = z[k] / r
-        slope = direction * (math.sin(psi[k]) + v.coupling_offset_m * direction * kap
-                             * math.cos(psi[k])) / v.trailer_wheelbase_m
+        kap = z[k] / r  # curvature along the travel; the steering curvature is direction·kap
+        slope = float(trailer_heading_slope(psi[k], 0.0, direction * kap, direction, lengths))
         psi[k + 1] = psi[k] + ds * (kap - slope)
     return psi
 
