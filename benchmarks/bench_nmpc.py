@@ -38,7 +38,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from tracker import nmpc
+from tracker.backends import IpoptBackend
 from tracker.closed_loop import run
 from tracker.compiler import find_compiler
 from tracker.metrics import point_to_polyline_distance
@@ -265,7 +265,7 @@ def exported_program_times(tracker: NmpcTracker, rows: list[Any], out: Path,
     """Export ``tracker``, build its case runner (``make``), replay ``rows``; its step times
     [µs], its largest input difference from the recording and the build time [s]."""
     write_package(tracker, out)
-    write_case_csv(rows, out / "case.csv", tracker._np)
+    write_case_csv(rows, out / "case.csv", tracker.formulation.n_params)
     cmd = ["make", "-s", "-C", str(out), f"CC={' '.join(find_compiler())}"]
     if cflags is not None:
         cmd.append(f"CFLAGS={cflags} -ffp-contract=off")
@@ -343,12 +343,12 @@ def noisy(repeats: int = 2) -> None:
     both alike; the ratios are the result.
     """
     params = VehicleParams()
-    trackers = {"capped": NmpcTracker(params, TrackerSettings(solver="ipopt"))}
-    nmpc._WARM_MAX_ITER = 100  # read when a tracker is built: only this one is uncapped
-    try:
-        trackers["uncapped"] = NmpcTracker(params, TrackerSettings(solver="ipopt"))
-    finally:
-        nmpc._WARM_MAX_ITER = 10
+    settings = TrackerSettings(solver="ipopt")
+    trackers = {"capped": NmpcTracker(params, settings)}
+    uncapped = NmpcTracker(params, settings)
+    uncapped.backend = IpoptBackend(uncapped.formulation, settings.solver_options,
+                                    warm_max_iter=100)  # the cap at max_iter: never reached
+    trackers["uncapped"] = uncapped
     variants = ("uncapped", "capped")
     print(f"{'hdg':>3s} {'variant':9s} {'status':8s} {'med_ms':>7s} {'p99_ms':>7s} "
           f"{'max_ms':>7s} {'it_p99':>6s} {'it_max':>6s} {'capped':>6s} {'fb':>3s} "

@@ -25,7 +25,7 @@ import numpy as np
 from tracker.room import straighten_room
 from tracker.settings import PHASES, TrackerSettings
 from vehicle.kinematics import trailer_axle
-from vehicle.params import VehicleParams
+from vehicle.params import Limits, VehicleParams
 from vehicle.yard import Slot, Yard
 
 if TYPE_CHECKING:
@@ -331,11 +331,15 @@ class Reference:
         A manoeuvre with cusps (the alley dock): the legs to drive in order instead of the
         three phases (:mod:`tracker.legs`); ``path`` is then the first leg's path. Empty:
         the paper's phases.
+    limits
+        The resolved limits (default ``settings.limits(params)``); pass the controller's
+        (:attr:`tracker.nmpc.NmpcTracker.limits`) to share one object.
     """
 
     def __init__(self, path: SampledPath, slot: Slot, params: VehicleParams,
                  settings: TrackerSettings | None = None, yard: Yard | None = None,
-                 straighten_m: float | None = None, legs: tuple[Leg, ...] = ()) -> None:
+                 straighten_m: float | None = None, legs: tuple[Leg, ...] = (),
+                 limits: Limits | None = None) -> None:
         self.legs = tuple(legs)
         if self.legs and self.legs[-1].direction != "reverse":
             raise ValueError("Reference.legs must end with a reverse leg (into the slot)")
@@ -351,12 +355,13 @@ class Reference:
         self._straighten_final = math.inf
         self.path = path.densified()
         s = self.settings
+        self.limits = s.limits(params) if limits is None else limits
+        """The limits kept (the NMPC's bounds read the same object)."""
         # cruise below the limits, so the controller can catch up without exceeding them
-        fwd, rev = s.speed_limits_mps(params)
-        self.forward_speed = fwd / (1.0 + s.speed_margin)
-        self.reverse_speed = rev / (1.0 + s.speed_margin)
-        accel_limit = params.max_accel_mps2 if s.accel_mps2 is None else s.accel_mps2
-        self.accel_limit = float(accel_limit)
+        lim = self.limits
+        self.forward_speed = lim.forward_speed_mps / (1.0 + s.speed_margin)
+        self.reverse_speed = lim.reverse_speed_mps / (1.0 + s.speed_margin)
+        self.accel_limit = lim.accel_mps2
         self.accel = self.accel_limit * s.reference_accel_fraction
         L0, a, L1 = (float(v) for v in params.lengths)
         self.lengths = (L0, a, L1)

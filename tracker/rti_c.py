@@ -1,7 +1,7 @@
 """The ``rti-c`` backend: the RTI step, its Functions and its qrqp solves as compiled C.
 
 The formulation, the warm start, the QP-step check and the fallback chain are those of
-``rti`` (:mod:`tracker.nmpc`). One shared library holds CasADi's generated C for the step's
+``rti`` (:mod:`tracker.backends`). One shared library holds CasADi's generated C for the step's
 Functions and the hand-written step around them (``tracker/c/rti_step.c``, also what
 ``semipark export-tracker`` ships): the tracker calls the step's warm start and SQP iterations
 through ctypes (:class:`CStep`) in one call per control step. A step that fails there is
@@ -25,7 +25,8 @@ from tracker.codegen import build
 from tracker.qrqp_memo import patch
 
 if TYPE_CHECKING:
-    from tracker.nmpc import NmpcTracker
+    from tracker.formulation import Formulation
+    from tracker.settings import TrackerSettings
 
 LIBRARY_NAME = "semipark_rti"
 """Stem of the generated C file and of the cached library."""
@@ -105,6 +106,12 @@ class CStep:
             address = _address(arr, arr.size if arr.size in sizes else -1)
         self._pinned[id(arr)] = (arr, address)
 
+    def ensure_pinned(self, arr: np.ndarray) -> None:
+        """:meth:`pin` ``arr`` unless it is pinned already (the tracker's reused buffers)."""
+        entry = self._pinned.get(id(arr))
+        if entry is None or entry[0] is not arr:
+            self.pin(arr)
+
     def _at(self, arr: np.ndarray, size: int) -> int:
         entry = self._pinned.get(id(arr))
         if entry is not None and entry[0] is arr and arr.size == size:
@@ -144,21 +151,26 @@ class CStep:
         return int(flag), out, int(ints[1]), (int(ints[2]), int(ints[3]))
 
 
-def compiled(tracker: NmpcTracker,
+def compiled(formulation: Formulation, functions: dict[str, ca.Function],
+             settings: TrackerSettings,
              cache: Path | None = None) -> tuple[dict[str, ca.Function], Path, CStep]:
-    """The compiled step of ``tracker`` (its ``rti_functions``, one per role of
-    :data:`ROLES`): the Functions by role, the library, and the step's entry points.
+    """The compiled RTI step of ``formulation``: the Functions by role, the library, and the
+    step's entry points.
 
     Parameters
     ----------
-    tracker
-        An 'rti' / 'rti-c' tracker whose formulation is built.
+    formulation
+        The NMPC's problem.
+    functions
+        Its RTI Functions, one per role of :data:`ROLES`
+        (:func:`tracker.backends.rti_functions`).
+    settings
+        The tracker's settings (warm-up iterations).
     cache
         The cache directory (default :func:`tracker.codegen.cache_dir`).
     """
     from tracker.rti_export import C_DIR, data_text, header_text
 
-    functions = tracker.rti_functions
     missing = set(ROLES) - set(functions)
     if missing:
         raise ValueError(f"missing RTI functions: {', '.join(sorted(missing))}")
@@ -166,17 +178,18 @@ def compiled(tracker: NmpcTracker,
     names = [f.name() for f in ordered]
     if len(set(names)) != len(names):
         raise ValueError(f"RTI functions need distinct names, got {names}")
-    extra = {"rti_step.h": header_text(tracker), "rti_data.c": data_text(tracker),
+    extra = {"rti_step.h": header_text(formulation, functions, settings),
+             "rti_data.c": data_text(formulation),
              "rti_step.c": (C_DIR / "rti_step.c").read_text(encoding="utf-8")}
-    loaded, library = build(ordered, LIBRARY_NAME, cache, extra, source_transform(tracker))
-    step = CStep(library, tracker._nw, tracker._lbg.size, tracker._np)
+    loaded, library = build(ordered, LIBRARY_NAME, cache, extra, source_transform(formulation))
+    step = CStep(library, formulation.nw, formulation.lbg.size, formulation.n_params)
     return ({role: loaded[f.name()] for role, f in zip(ROLES, ordered, strict=True)}, library,
             step)
 
 
-def source_transform(tracker: NmpcTracker) -> Callable[[str], str]:
+def source_transform(formulation: Formulation) -> Callable[[str], str]:
     """The edit of the step's generated C: qrqp's KKT memo (:mod:`tracker.qrqp_memo`)."""
-    nz = tracker._nw + tracker._lbg.size
+    nz = formulation.nw + formulation.lbg.size
 
     def transform(source: str) -> str:
         return patch(source, nz)[0]

@@ -2,7 +2,7 @@
 
 :func:`write_package` writes CasADi's generated C for the step's Functions
 (``semipark_rti.c``/``.h``), the hand-written step around them (``rti_step.c``, the same
-warm start, QP-step check and fallback as :mod:`tracker.nmpc`), ``rti_step.h`` (the step's
+warm start, QP-step check and fallback as :mod:`tracker.backends`), ``rti_step.h`` (the step's
 signature, every argument and the problem's dimensions), ``rti_data.c`` (bounds and limits of
 this formulation), a ``Makefile`` and ``main.c``, which runs a recorded closed-loop case
 (:func:`record_case`, :func:`write_case_csv`) and prints the step times.
@@ -17,13 +17,16 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from tracker import nmpc
+from tracker.backends import QP_FEAS_TOL
 from tracker.codegen import DEFAULT_CFLAGS, generate
+from tracker.formulation import Formulation
 from tracker.nmpc import NmpcTracker
 from tracker.rti_c import LIBRARY_NAME, ROLES, source_transform
-from tracker.settings import PHASES
+from tracker.settings import PHASES, TrackerSettings
 from vehicle.kinematics import NU, NX
 
 C_DIR = Path(__file__).parent / "c"
@@ -44,6 +47,8 @@ PARAMETER_MEANING = {
     "Rp": "square roots of the stage weights on (speed error, steer rate, acceleration)",
     "Qt": "square roots of the terminal weights, order as Qp",
     "Rt": "square roots of the weights on the last input, order as Rp",
+    "lengths": "the prediction model's (L0, a, L1) [m]: tractor wheelbase, coupling offset "
+               "ahead of the tractor rear axle, kingpin to trailer axle",
 }
 """What each slice of the step's parameter vector holds."""
 
@@ -60,20 +65,22 @@ def _c_double(value: float) -> str:
     return repr(float(value))  # shortest repr: reads back to the same double
 
 
-def header_text(tracker: NmpcTracker) -> str:
+def header_text(formulation: Formulation, functions: dict[str, ca.Function],
+                settings: TrackerSettings) -> str:
     """``rti_step.h``: dimensions, parameter layout, bounds and the step's signature."""
-    qd = tracker.rti_functions["qp_data"]
-    groups = tracker.constraint_groups
+    form = formulation
+    qd = functions["qp_data"]
+    groups = form.constraint_groups
     lines = [
         "/* semipark's RTI tracker step: dimensions, parameters, signature.",
         " *",
-        f" * Horizon N = {tracker.N} steps of {tracker.dt} s. Decision vector w, stage-ordered:",
+        f" * Horizon N = {form.N} steps of {form.dt} s. Decision vector w, stage-ordered:",
         " * (x_0, u_0, x_1, u_1, ..., x_N), x = (x, y, tractor heading, trailer heading,",
         " * steering angle), u = (speed [m/s], steering rate [rad/s]).",
         " *",
         " * The parameter vector p (RTI_NP values) packs, at the offsets RTI_P_<NAME>:",
     ]
-    for name, sl in tracker._pslices.items():
+    for name, sl in form.slices.items():
         text = f"{name} [{sl.start}, {sl.stop}): {PARAMETER_MEANING[name]}"
         lines += textwrap.wrap(text, 92, initial_indent=" *   ", subsequent_indent=" *       ")
     lines += [
@@ -84,19 +91,19 @@ def header_text(tracker: NmpcTracker) -> str:
         "#define SEMIPARK_RTI_STEP_H",
         f'#include "{LIBRARY_NAME}.h"',
         "",
-        f"#define RTI_N {tracker.N}",
+        f"#define RTI_N {form.N}",
         f"#define RTI_NX {NX}",
         f"#define RTI_NU {NU}",
-        f"#define RTI_NW {tracker._nw}",
-        f"#define RTI_NG {tracker._lbg.size}",
-        f"#define RTI_NP {tracker._np}",
+        f"#define RTI_NW {form.nw}",
+        f"#define RTI_NG {form.lbg.size}",
+        f"#define RTI_NP {form.n_params}",
         f"#define RTI_NNZ_H {qd.nnz_out(0)}",
         f"#define RTI_NNZ_A {qd.nnz_out(2)}",
-        f"#define RTI_WARMUP_ITERATIONS {tracker.settings.rti_warmup_iterations}",
-        f"#define RTI_QP_FEAS_TOL {_c_double(nmpc._QP_FEAS_TOL)}",
-        f"#define RTI_ACCEL_DT {_c_double(tracker.accel * tracker.dt)}",
+        f"#define RTI_WARMUP_ITERATIONS {settings.rti_warmup_iterations}",
+        f"#define RTI_QP_FEAS_TOL {_c_double(QP_FEAS_TOL)}",
+        f"#define RTI_ACCEL_DT {_c_double(form.limits.accel_mps2 * form.dt)}",
     ]
-    lines += [f"#define RTI_P_{name.upper()} {sl.start}" for name, sl in tracker._pslices.items()]
+    lines += [f"#define RTI_P_{name.upper()} {sl.start}" for name, sl in form.slices.items()]
     lines += [f"#define RTI_G_{name.upper()} {sl.start}" for name, sl in groups.items()]
     lines += [
         "",
@@ -153,14 +160,15 @@ def header_text(tracker: NmpcTracker) -> str:
     return "\n".join(lines)
 
 
-def data_text(tracker: NmpcTracker) -> str:
+def data_text(formulation: Formulation) -> str:
     """``rti_data.c``: this formulation's bounds of w and g, each phase's speed bounds."""
-    lo = np.array([tracker.speed_limits[ph][0] for ph in PHASES])
-    hi = np.array([tracker.speed_limits[ph][1] for ph in PHASES])
+    form = formulation
+    lo = np.array([form.speed_limits[ph][0] for ph in PHASES])
+    hi = np.array([form.speed_limits[ph][1] for ph in PHASES])
     return ("/* Bounds and limits of this formulation (generated by semipark). */\n"
             "#include <math.h>\n\n#include \"rti_step.h\"\n\n"
-            + _c_array("RTI_LBX", tracker._lbx) + _c_array("RTI_UBX", tracker._ubx)
-            + _c_array("RTI_LBG", tracker._lbg) + _c_array("RTI_UBG", tracker._ubg)
+            + _c_array("RTI_LBX", form.lbx) + _c_array("RTI_UBX", form.ubx)
+            + _c_array("RTI_LBG", form.lbg) + _c_array("RTI_UBG", form.ubg)
             + _c_array("RTI_SPEED_LO", lo) + _c_array("RTI_SPEED_HI", hi))
 
 
@@ -197,9 +205,10 @@ def write_package(tracker: NmpcTracker, out: Path) -> list[Path]:
     if not tracker.rti_functions or tracker.settings.qp_solver != "qrqp":
         raise ValueError("the C export needs solver 'rti' or 'rti-c' with qp_solver 'qrqp'")
     generate([tracker.rti_functions[role] for role in ROLES], LIBRARY_NAME, out,
-             source_transform(tracker))
+             source_transform(tracker.formulation))
     written = [out / f"{LIBRARY_NAME}.c", out / f"{LIBRARY_NAME}.h"]
-    for name, text in (("rti_step.h", header_text(tracker)), ("rti_data.c", data_text(tracker)),
+    header = header_text(tracker.formulation, tracker.rti_functions, tracker.settings)
+    for name, text in (("rti_step.h", header), ("rti_data.c", data_text(tracker.formulation)),
                        ("Makefile", _MAKEFILE.format(cflags=" ".join(DEFAULT_CFLAGS),
                                                      lib=LIBRARY_NAME))):
         (out / name).write_text(text, encoding="utf-8")

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 from typing import Any
 
+from vehicle.params import Limits, VehicleParams
+
 SOLVERS = ("ipopt", "rti", "rti-c")
 """Allowed values of :attr:`TrackerSettings.solver`."""
 QP_SOLVERS = ("qrqp", "osqp")
@@ -297,14 +299,17 @@ class TrackerSettings:
         # Frozen means frozen: a read-only copy, so callers cannot mutate it afterwards.
         object.__setattr__(self, "solver_options", MappingProxyType(dict(self.solver_options)))
 
-    def speed_limits_mps(self, params: Any) -> tuple[float, float]:
-        """(forward, reverse) speed limits [m/s] for vehicle ``params``: the hard bounds of
-        the NMPC's speed input (the reference cruises ``1 + speed_margin`` slower)."""
-        fwd = (params.forward_speed_mps if self.forward_speed_kmh is None
-               else self.forward_speed_kmh / 3.6)
-        rev = (params.reverse_speed_mps if self.reverse_speed_kmh is None
-               else self.reverse_speed_kmh / 3.6)
-        return float(fwd), float(rev)
+    def limits(self, params: VehicleParams) -> Limits:
+        """The limits the tracker keeps for vehicle ``params``: its own overrides of the
+        speeds, the acceleration and the hitch, resolved once (:meth:`Limits.resolve`)."""
+        return Limits.resolve(params, forward_speed_kmh=self.forward_speed_kmh,
+                              reverse_speed_kmh=self.reverse_speed_kmh,
+                              accel_mps2=self.accel_mps2, max_hitch_deg=self.max_hitch_deg)
+
+    def speed_limits_mps(self, params: VehicleParams) -> tuple[float, float]:
+        """(forward, reverse) speed limits [m/s] for vehicle ``params`` (from :meth:`limits`)."""
+        lim = self.limits(params)
+        return lim.forward_speed_mps, lim.reverse_speed_mps
 
     def for_legs(self) -> TrackerSettings:
         """The controller's settings for a manoeuvre driven as legs: its reverse phase

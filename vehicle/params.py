@@ -144,3 +144,48 @@ class VehicleParams:
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The vehicle's limits as the controller keeps them, resolved once.
+
+    Built by :meth:`resolve` from :class:`VehicleParams` and the tracker's overrides, then
+    passed to everything that needs a limit (the reference's speed profiles, the NMPC's
+    bounds), so both read the same numbers.
+    """
+
+    forward_speed_mps: float
+    """Hard limit of the forward speed (the forward leg and straightening)."""
+    reverse_speed_mps: float
+    """Hard limit of the reverse speed (magnitude)."""
+    accel_mps2: float
+    """Longitudinal acceleration limit, braking included."""
+    max_hitch_rad: float
+    """Hitch-angle limit |θ0 − θ1|."""
+    max_steer_rad: float
+    """Steering-angle limit |δ|."""
+    max_steer_rate_radps: float
+    """Steering-rate limit |δ̇|."""
+
+    @classmethod
+    def resolve(cls, params: VehicleParams, *, forward_speed_kmh: float | None = None,
+                reverse_speed_kmh: float | None = None, accel_mps2: float | None = None,
+                max_hitch_deg: float | None = None) -> Limits:
+        """The limits of ``params`` with the given overrides (None: the vehicle's value).
+
+        Parameters
+        ----------
+        params
+            The vehicle.
+        forward_speed_kmh, reverse_speed_kmh, accel_mps2, max_hitch_deg
+            Overrides of the vehicle's speed limits, acceleration limit and hitch limit.
+        """
+        fwd = params.forward_speed_kmh if forward_speed_kmh is None else forward_speed_kmh
+        rev = params.reverse_speed_kmh if reverse_speed_kmh is None else reverse_speed_kmh
+        accel = params.max_accel_mps2 if accel_mps2 is None else accel_mps2
+        hitch = params.max_hitch_deg if max_hitch_deg is None else max_hitch_deg
+        return cls(forward_speed_mps=float(fwd) / 3.6, reverse_speed_mps=float(rev) / 3.6,
+                   accel_mps2=float(accel), max_hitch_rad=math.radians(hitch),
+                   max_steer_rad=params.max_steer_rad,
+                   max_steer_rate_radps=params.max_steer_rate_radps)

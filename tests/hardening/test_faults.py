@@ -151,8 +151,9 @@ def test_nan_in_the_warm_start_is_dropped_not_applied(solver):
 
 def test_nan_in_the_dual_warm_start_is_harmless(ipopt15):
     phase, done, x = _steps(ipopt15, 3)
-    assert ipopt15._lam is not None
-    ipopt15._lam = (np.full_like(ipopt15._lam[0], math.nan), ipopt15._lam[1])
+    lam = ipopt15.backend.lam
+    assert lam is not None
+    ipopt15.backend.lam = (np.full_like(lam[0], math.nan), lam[1])
     sr = ipopt15.step(x, phase.window(0.3, ipopt15.N, ipopt15.dt), "forward",
                       float(done[-1].u[0]))
     assert np.all(np.isfinite(sr.u))
@@ -187,16 +188,20 @@ class FailingAt:
             if self.inner._w is not None:
                 self.inner._w[:] = math.nan
             return self.inner.step(x_meas, ref, phase, v_prev)
-        real = self.inner._solve
+        real = self.inner.backend
 
-        def boom(*args: Any, **kwargs: Any) -> Any:
-            raise RuntimeError(f"injected at step {k}")
+        class Boom:
+            def solve(self, *args: Any) -> Any:
+                raise RuntimeError(f"injected at step {k}")
 
-        self.inner._solve = boom  # type: ignore[method-assign]
+            def reset(self) -> None:
+                real.reset()
+
+        self.inner.backend = Boom()
         try:
             return self.inner.step(x_meas, ref, phase, v_prev)
         finally:
-            self.inner._solve = real  # type: ignore[method-assign]
+            self.inner.backend = real
 
 
 @pytest.mark.parametrize("fail_at", [{0}, {25}, {25, 26, 27}, {10, 40}])

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from tests.tracker.conftest import start_state, straight_path
+from tracker.backends import BackendResult
 from tracker.closed_loop import TrackingError, run
 from tracker.nmpc import NmpcTracker
 from tracker.paths import clothoid_path
@@ -114,17 +115,21 @@ def _forward_only(params: VehicleParams, tracker: NmpcTracker, **plant_kw: Any) 
 def test_injected_failures_fall_back_and_are_counted(params: VehicleParams,
                                                      ipopt_tracker: NmpcTracker,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    real = ipopt_tracker._solve
+    real = ipopt_tracker.backend
     calls = {"n": 0}
     fail_at = {20, 21, 22, 40}
 
-    def flaky(*args: Any, **kwargs: Any) -> Any:
-        calls["n"] += 1
-        if calls["n"] in fail_at:
-            raise RuntimeError("injected")
-        return real(*args, **kwargs)
+    class Flaky:
+        def solve(self, *args: Any) -> BackendResult:
+            calls["n"] += 1
+            if calls["n"] in fail_at:
+                raise RuntimeError("injected")
+            return real.solve(*args)
 
-    monkeypatch.setattr(ipopt_tracker, "_solve", flaky)
+        def reset(self) -> None:
+            real.reset()
+
+    monkeypatch.setattr(ipopt_tracker, "backend", Flaky())
     result = _forward_only(params, ipopt_tracker)
     assert result.metrics.fallbacks == 4
     failed = np.flatnonzero(result.fallback)
@@ -137,16 +142,21 @@ def test_injected_failures_fall_back_and_are_counted(params: VehicleParams,
 
 def test_too_many_failures_stop_the_truck(params: VehicleParams, ipopt_tracker: NmpcTracker,
                                           monkeypatch: pytest.MonkeyPatch) -> None:
-    real = ipopt_tracker._solve
+    real = ipopt_tracker.backend
     calls = {"n": 0}
 
-    def dies(*args: Any, **kwargs: Any) -> Any:
-        calls["n"] += 1
-        if calls["n"] >= 30:  # at speed by then
-            return args[0], False, "Infeasible_Problem_Detected", 7
-        return real(*args, **kwargs)
+    class Dying:
+        def solve(self, *args: Any) -> BackendResult:
+            calls["n"] += 1
+            if calls["n"] >= 30:  # at speed by then
+                guess = ipopt_tracker.formulation.warm_start(*args)
+                return BackendResult(guess, False, "Infeasible_Problem_Detected", 7, guess)
+            return real.solve(*args)
 
-    monkeypatch.setattr(ipopt_tracker, "_solve", dies)
+        def reset(self) -> None:
+            real.reset()
+
+    monkeypatch.setattr(ipopt_tracker, "backend", Dying())
     result = _forward_only(params, ipopt_tracker)
     assert result.status == "stopped_after_failures"
     assert not result.success and not result.parked

@@ -119,13 +119,14 @@ def test_reverse_stabilises_the_trailer(solver: str, params: VehicleParams,
 
 
 def test_iteration_cap_applies_only_iterates_that_keep_the_limits(
-        params: VehicleParams, monkeypatch: pytest.MonkeyPatch) -> None:
+        params: VehicleParams) -> None:
     # a warm cap of 2 IPOPT iterations: cold steps still converge, warm ones often stop at it
     import tracker.nmpc as nmpc
+    from tracker.backends import IpoptBackend
 
-    monkeypatch.setattr(nmpc, "_WARM_MAX_ITER", 2)
     settings = TrackerSettings(solver="ipopt", horizon=15)
     tracker = NmpcTracker(params, settings)
+    tracker.backend = IpoptBackend(tracker.formulation, settings.solver_options, warm_max_iter=2)
     path = straight_path(0.0, 0.0, 0.0, 30.0)
     ref = Reference(path, Slot(x_m=40.0, y_m=0.0, heading_deg=0.0), params, settings)
     phase = ref.phase("forward", start_state(path, lateral=0.3))
@@ -152,7 +153,12 @@ def test_iteration_cap_applies_only_iterates_that_keep_the_limits(
         v = float(step.u[0])
     assert applied > 0
     # an iterate that breaks a limit is never applied: IPOPT continues past the cap
-    monkeypatch.setattr(tracker, "_capped_ok", lambda w, p: False)
+    class NeverFeasible(IpoptBackend):
+        def capped_ok(self, w: np.ndarray, p: np.ndarray) -> bool:
+            return False
+
+    tracker.backend = NeverFeasible(tracker.formulation, settings.solver_options,
+                                    warm_max_iter=2)
     longest = 0
     for k in range(40, 60):
         x = plant.step(step.u, settings.dt_s)

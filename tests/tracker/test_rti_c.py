@@ -138,14 +138,18 @@ def test_a_step_failed_in_c_is_redone_by_the_python_chain(planned: dict,
     params = scenario.vehicle_params()
     tracker = NmpcTracker(params, settings)
     calls = {"c": 0}
-    iterate = tracker._c_step.iterate
+    c_step = tracker.backend.c_step
 
-    def failing(*args):
-        calls["c"] += 1
-        flag, w, it, codes = iterate(*args)
-        return (4, w, it, codes) if calls["c"] % 3 == 0 else (flag, w, it, codes)
+    class Failing:  # the compiled step, failing every third call
+        def __getattr__(self, name):
+            return getattr(c_step, name)
 
-    monkeypatch.setattr(tracker._c_step, "iterate", failing)
+        def iterate(self, *args):
+            calls["c"] += 1
+            flag, w, it, codes = c_step.iterate(*args)
+            return (4, w, it, codes) if calls["c"] % 3 == 0 else (flag, w, it, codes)
+
+    monkeypatch.setattr(tracker.backend, "c_step", Failing())
     reference = Reference(path, slot_of(scenario), params, settings)
     c_run = run(reference, tracker, scenario_plant(scenario), envelope=False)
     assert calls["c"] >= 30

@@ -1,6 +1,6 @@
 /* One real-time-iteration NMPC step of semipark's tracker, in C.
  *
- * The same step as the Python tracker's 'rti' / 'rti-c' solvers (tracker/nmpc.py): the
+ * The same step as the Python tracker's 'rti' / 'rti-c' solvers (tracker/backends.py): the
  * warm start is the previous plan shifted by one stage (its tail extended by holding the
  * last input), or, at the first step and at each phase change, the model rolled forward at
  * the reference speeds; then one Gauss-Newton SQP iteration (warm-up iterations when cold)
@@ -37,21 +37,23 @@ static casadi_real lba[RTI_NG], uba[RTI_NG], lbx_q[RTI_NW], ubx_q[RTI_NW], zero_
 static casadi_real qlam_x[RTI_NW], qlam_a[RTI_NG];
 static casadi_real dw[RTI_NW], sol_lam_x[RTI_NW], sol_lam_a[RTI_NG], cost, adw[RTI_NG];
 
-static void model_step(const casadi_real* x, const casadi_real* u, casadi_real* out) {
+/* One step of the prediction model with the lengths (L0, a, L1) in p. */
+static void model_step(const casadi_real* x, const casadi_real* u, const casadi_real* p,
+                       casadi_real* out) {
     casadi_real tmp[RTI_NX];
-    arg[0] = x; arg[1] = u; res[0] = tmp;
+    arg[0] = x; arg[1] = u; arg[2] = p + RTI_P_LENGTHS; res[0] = tmp;
     F(arg, res, iw, work, 0);
     memcpy(out, tmp, sizeof tmp);
 }
 
-static void shift_plan(casadi_real* w) {
+static void shift_plan(casadi_real* w, const casadi_real* p) {
     casadi_real last_x[RTI_NX], last_u[RTI_NU];
     const int last = RTI_N * STAGE;
     memcpy(last_x, w + last, sizeof last_x);
     memcpy(last_u, w + last - RTI_NU, sizeof last_u);
     memmove(w, w + STAGE, sizeof(casadi_real) * (last - STAGE));
     memcpy(w + last - STAGE, last_x, sizeof last_x);
-    model_step(last_x, last_u, w + last);
+    model_step(last_x, last_u, p, w + last);
 }
 
 static void shift_rows(casadi_real* rows, int n, int width) {
@@ -78,7 +80,7 @@ static void initial_guess(const casadi_real* p, casadi_real* w) {
         uk[0] = p[RTI_P_SPEED + k]; uk[1] = 0.0;
         memcpy(w + IX(k, 0), xk, sizeof xk);
         memcpy(w + IU(k, 0), uk, sizeof uk);
-        model_step(xk, uk, xk);
+        model_step(xk, uk, p, xk);
     }
     memcpy(w + IX(RTI_N, 0), xk, sizeof xk);
 }
@@ -121,7 +123,7 @@ int rti_guess(const casadi_real* w_prev, const casadi_real* p, const casadi_real
               const casadi_real* ubx, casadi_real* guess) {
     if (w_prev) {
         if (guess != w_prev) memcpy(guess, w_prev, sizeof(casadi_real) * RTI_NW);
-        shift_plan(guess);
+        shift_plan(guess, p);
     } else {
         initial_guess(p, guess);
     }
@@ -228,7 +230,7 @@ int rti_step(rti_memory* m, const casadi_real* p, int phase, casadi_real* u,
         if (!plan_finite) { m->have_plan = 0; m->have_lam = 0; m->phase = -1; }
     }
     if (m->have_plan && phase == m->phase) {
-        shift_plan(m->w);
+        shift_plan(m->w, p);
         u[0] = m->w[IU(0, 0)];
         u[1] = m->w[IU(0, 1)];
     } else {
