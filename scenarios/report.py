@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -38,29 +37,9 @@ TRAJECTORY_COLUMNS = ("t_s", "phase", "x_m", "y_m", "tractor_heading_rad", "trai
                       "leg")
 
 
-def _finite_or_none(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def tracking_summary(result: TrackResult) -> dict[str, Any]:
-    """The tracking metrics and verdict as JSON-ready values (NaN becomes null)."""
-    metrics = {k: _finite_or_none(float(v) if isinstance(v, (int, float, np.floating)) else v)
-               for k, v in asdict(result.metrics).items()}
-    metrics["fallbacks"] = int(result.metrics.fallbacks)
-    report = result.clearance
-    clearance = {
-        "min_clearance_m": None if report is None else _finite_or_none(float(report.min_m)),
-        "clearance_by_obstacle_m": ({} if report is None else
-                                    {k: _finite_or_none(float(v))
-                                     for k, v in report.by_obstacle_m.items()}),
-        "straighten_room_m": _finite_or_none(float(result.straighten_room_m)),
-    }
-    return {"status": result.status, "reason": result.reason, "parked": bool(result.parked),
-            "checks": {k: bool(v) for k, v in result.checks.items()},
-            "duration_s": float(result.t[-1]), "steps": len(result.inputs), **metrics,
-            **clearance}
+    """The tracking metrics and verdict as JSON-ready values (:meth:`TrackResult.to_json_dict`)."""
+    return result.to_json_dict()
 
 
 def write_summary(path: Path, scenario: Scenario, plan: dict[str, Any],

@@ -1,9 +1,19 @@
 """The closed loop: phased reference, NMPC tracker, plant simulation, metrics."""
 
-from tracker.closed_loop import TrackingError, TrackResult, run
+from tracker.backends import Backend, IpoptBackend, RtiBackend, RtiCBackend
+from tracker.closed_loop import run
+from tracker.formulation import Formulation
 from tracker.metrics import TrackMetrics
-from tracker.nmpc import NmpcTracker, StepResult
+from tracker.nmpc import NmpcTracker
 from tracker.reference import PhaseReference, Reference, RefWindow, SampledPath, Slot
+from tracker.results import (
+    TRACK_STATUSES,
+    BackendResult,
+    StepResult,
+    TrackingError,
+    TrackResult,
+    TrackStatus,
+)
 from tracker.settings import (
     InputWeights,
     ParkTolerances,
@@ -14,19 +24,27 @@ from tracker.settings import (
 )
 
 __all__ = [
+    "TRACK_STATUSES",
+    "Backend",
+    "BackendResult",
+    "Formulation",
     "InputWeights",
+    "IpoptBackend",
     "NmpcTracker",
     "ParkTolerances",
     "PhaseReference",
     "PhaseWeights",
     "RefWindow",
     "Reference",
+    "RtiBackend",
+    "RtiCBackend",
     "SampledPath",
     "Slot",
     "StateWeights",
     "StepResult",
     "TrackMetrics",
     "TrackResult",
+    "TrackStatus",
     "TrackerSettings",
     "TrackerWeights",
     "TrackingError",

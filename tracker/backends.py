@@ -20,7 +20,6 @@ what a warm start needs between steps (multipliers, active sets). The tracker
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -29,6 +28,7 @@ import numpy as np
 
 from tracker.buffered import Buffered
 from tracker.formulation import Formulation
+from tracker.results import BackendResult
 from tracker.settings import TrackerSettings
 
 IPOPT_DEFAULTS: dict[str, Any] = {
@@ -82,23 +82,6 @@ QP_FEAS_TOL = 1e-6
 """Largest violation of its own (linearised) constraints an RTI QP step may have."""
 QRQP_WARM_MAX_ITER = 50
 """qrqp iterations allowed from a warm active set before the cold solve takes over."""
-
-
-@dataclass(frozen=True)
-class BackendResult:
-    """How one backend solve went."""
-
-    w: np.ndarray
-    """The solution (or the last iterate) of the decision vector."""
-    success: bool
-    """The solve converged (IPOPT: Solve_Succeeded or Solved_To_Acceptable_Level, or a warm
-    step stopped at the iteration cap at a feasible iterate; RTI: every QP was solved)."""
-    status: str
-    """The solver's return status (or the reason the solve failed)."""
-    iterations: int
-    """Solver iterations (IPOPT iterations; RTI: SQP iterations)."""
-    guess: np.ndarray
-    """The warm start the solve began from."""
 
 
 class Backend(Protocol):

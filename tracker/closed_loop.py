@@ -12,27 +12,30 @@ the certified clearance of the whole driven motion (no contact at any time).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-from shapely.geometry.base import BaseGeometry
 
 from tracker.legs import LegPhase, leg_phase
-from tracker.metrics import TrackMetrics, compute_metrics, thin_by_distance
-from tracker.nmpc import StepResult
+from tracker.metrics import compute_metrics, thin_by_distance
 from tracker.reference import PhaseReference, Reference, RefWindow
+from tracker.results import (
+    TRACK_STATUSES,
+    StepResult,
+    TrackingError,
+    TrackResult,
+    TrackStatus,
+)
 from tracker.settings import PHASES, TrackerSettings
 from vehicle.clearance import ClearanceReport, certify_trajectory_clearance
 from vehicle.geometry import swept_envelope
 from vehicle.kinematics import hitch_angle, trailer_axle
 
-STATUSES = ("parked", "not_parked", "not_straightened", "stopped_after_failures", "timeout")
-"""Possible :attr:`TrackResult.status` values."""
+__all__ = ["STATUSES", "Controller", "PlantLike", "TrackResult", "TrackingError",
+           "parked_checks", "run"]
 
-
-class TrackingError(RuntimeError):
-    """Raised by :meth:`TrackResult.raise_for_status` when the run did not park the truck."""
+STATUSES = TRACK_STATUSES
+"""Possible :attr:`TrackResult.status` values (:data:`tracker.results.TRACK_STATUSES`)."""
 
 
 class Controller(Protocol):
@@ -57,67 +60,6 @@ class PlantLike(Protocol):
     def measure(self) -> np.ndarray: ...
 
     def saturate(self, u: Any, dt: float) -> np.ndarray: ...
-
-
-@dataclass(frozen=True)
-class TrackResult:
-    """The closed-loop run.
-
-    Per-sample arrays have n + 1 rows (t = 0 .. end), per-step arrays n rows (step k acts on
-    [t_k, t_{k+1}]).
-    """
-
-    t: np.ndarray
-    """(n+1,) time [s]."""
-    state: np.ndarray
-    """(n+1, 5) true state (x, y, θ0, θ1, δ)."""
-    measured: np.ndarray
-    """(n+1, 5) what the controller saw."""
-    inputs: np.ndarray
-    """(n, 2) applied input (v, δ̇), zero-order hold over each step (after actuator limits)."""
-    phase: np.ndarray
-    """(n,) phase of each step ('forward', 'straighten', 'reverse', or 'braking' after
-    failures)."""
-    step_status: np.ndarray
-    """(n,) solver status of each step."""
-    iterations: np.ndarray
-    """(n,) solver iterations of each step."""
-    solve_time_s: np.ndarray
-    """(n,) solve wall time of each step [s]."""
-    fallback: np.ndarray
-    """(n,) True where the step applied the previous plan (failed solve)."""
-    phase_end: dict[str, int]
-    """Sample index at which each finished phase ended."""
-    metrics: TrackMetrics
-    """Errors, extremes and timings."""
-    status: str
-    """One of :data:`STATUSES`."""
-    reason: str
-    """Human-readable explanation of the status."""
-    parked: bool
-    """All independent checks of the final state passed."""
-    checks: dict[str, bool]
-    """Each parked check by name."""
-    envelope: BaseGeometry | None = field(default=None, repr=False)
-    """Swept envelope of both bodies over the run."""
-    clearance: ClearanceReport | None = field(default=None, repr=False)
-    """Certified clearance of the driven motion to the yard (None: no yard)."""
-    straighten_room_m: float = math.nan
-    """Room the yard left for straightening along the slot line [m] (NaN: not driven)."""
-    leg: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    """(n,) 0-based leg of each step: the reference's legs in order, or for the paper's
-    phases 0 (forward, straighten) and 1 (reverse)."""
-
-    @property
-    def success(self) -> bool:
-        """The truck completed the manoeuvre and is parked."""
-        return self.status == "parked"
-
-    def raise_for_status(self) -> TrackResult:
-        """Return self if successful, else raise :class:`TrackingError` with the reason."""
-        if not self.success:
-            raise TrackingError(f"tracking {self.status}: {self.reason}")
-        return self
 
 
 def parked_checks(final_state: np.ndarray, reference: Reference, clearance: float,
@@ -217,7 +159,8 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
     x_meas = rec.measured[0]
     t, v_prev = 0.0, 0.0
     phase_end: dict[str, int] = {}
-    status, reason = "", ""
+    status: TrackStatus | None = None
+    reason = ""
 
     def apply(u: np.ndarray, label: str, sr: StepResult | None) -> None:
         nonlocal t, v_prev, x_meas

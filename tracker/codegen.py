@@ -36,7 +36,7 @@ CFLAGS_ENV = "SEMIPARK_CFLAGS"
 """Environment variable overriding the optimisation flags."""
 DEFAULT_CFLAGS = ("-O1",)
 """The generated step is dominated by the QP's sparse QR, which -O2/-O3 do not make faster;
--O1 compiles in about two thirds of -O2's time (``benchmarks/bench_nmpc.py --flags``)."""
+-O1 compiles faster than -O2 (compare with ``benchmarks/bench_nmpc.py --flags``)."""
 _FIXED_FLAGS = ("-fPIC", "-shared", "-ffp-contract=off")
 """Always: a shared library, and no fused multiply-add contraction, so the compiled
 arithmetic rounds exactly like CasADi's own evaluation."""

@@ -14,45 +14,20 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from tracker.backends import CAPPED_APPLIED, Backend, BackendResult, make_backend
+from tracker.backends import CAPPED_APPLIED, Backend, make_backend
 from tracker.formulation import N_INPUT_ERR, N_STATE_ERR, Formulation, as_lengths
 from tracker.reference import RefWindow
+from tracker.results import BackendResult, StepResult
 from tracker.settings import PHASES, TrackerSettings
 from vehicle.params import Limits, VehicleParams
 
 __all__ = ["CAPPED_APPLIED", "N_INPUT_ERR", "N_STATE_ERR", "NmpcTracker", "StepResult"]
-
-
-@dataclass(frozen=True)
-class StepResult:
-    """What one control step decided and how the solve went."""
-
-    u: np.ndarray
-    """Input to apply over the next step: (v [m/s], δ̇ [rad/s])."""
-    success: bool
-    """The solver converged (IPOPT: Solve_Succeeded or Solved_To_Acceptable_Level, or a warm
-    step stopped at the iteration cap at a feasible iterate; RTI: the QP was solved)."""
-    status: str
-    """The solver's return status (or the reason the step failed)."""
-    iterations: int
-    """Solver iterations (IPOPT iterations; RTI: SQP iterations)."""
-    solve_time_s: float
-    """Wall time of the solve, warm start included [s]."""
-    fallback: bool
-    """The solve failed and ``u`` comes from the previous plan, shifted."""
-    consecutive_failures: int
-    """Failed solves in a row up to and including this one."""
-    states: np.ndarray
-    """(N+1, 5) the plan's predicted states."""
-    inputs: np.ndarray
-    """(N, 2) the plan's inputs."""
 
 
 class NmpcTracker:
