@@ -16,6 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from tracker.estimation import TrailerLengthEstimator
 from tracker.legs import LegPhase, leg_phase
 from tracker.metrics import compute_metrics, thin_by_distance
 from tracker.reference import PhaseReference, Reference, RefWindow
@@ -157,6 +158,12 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
     accel = reference.accel_limit
     rec = _Recorder(plant.state, plant.measure())
     x_meas = rec.measured[0]
+    estimator = (TrailerLengthEstimator(reference.lengths, dt) if s.estimate_trailer_length
+                 else None)
+    set_lengths = getattr(controller, "set_model_lengths", None)
+    if estimator is not None:
+        estimator.update(x_meas, 0.0)
+    model_l1 = [reference.lengths[2]]
     t, v_prev = 0.0, 0.0
     phase_end: dict[str, int] = {}
     status: TrackStatus | None = None
@@ -169,6 +176,12 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         t += dt
         v_prev = float(applied[0])
         x_meas = plant.measure()
+        if estimator is not None:
+            estimator.update(x_meas, v_prev)
+            if set_lengths is not None:
+                set_lengths(estimator.lengths)
+        model_l1.append(reference.lengths[2] if estimator is None
+                        else estimator.trailer_length)
         if sr is None:
             rec.add(applied, label, "braking", 0, 0.0, False, t, plant.state, x_meas)
         else:
@@ -183,7 +196,11 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
 
     for name, leg_index in stages:
         rec.current_leg = leg_index
-        ref: PhaseReference | LegPhase = (reference.phase(name, x_meas) if not reference.legs
+        # The paper's slot-line phases place the trailer with the model's current length;
+        # legs track the plan's trailer path as planned.
+        lengths = None if estimator is None else tuple(estimator.lengths)
+        ref: PhaseReference | LegPhase = (reference.phase(name, x_meas, lengths)
+                                          if not reference.legs
                                           else leg_phase(reference, leg_index, x_meas))
         tau, braked = 0.0, False
         while True:
@@ -261,7 +278,8 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                        metrics=metrics, status=status, reason=reason, parked=parked,
                        checks=checks, envelope=env, clearance=yard_clearance,
                        straighten_room_m=reference.straighten_room_m,
-                       leg=np.array(rec.leg, dtype=int))
+                       leg=np.array(rec.leg, dtype=int),
+                       model_trailer_length_m=np.array(model_l1))
 
 
 def _stages(reference: Reference, phases: tuple[str, ...]) -> list[tuple[str, int]]:

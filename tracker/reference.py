@@ -404,19 +404,25 @@ class Reference:
         p = self.path
         return {"x": float(p.x[-1]), "y": float(p.y[-1]), "heading": float(p.heading[-1])}
 
-    def phase(self, name: str, state: Any) -> PhaseReference:
-        """The reference of phase ``name`` starting from the (measured) ``state``."""
+    def phase(self, name: str, state: Any,
+              lengths: tuple[float, float, float] | None = None) -> PhaseReference:
+        """The reference of phase ``name`` starting from the (measured) ``state``.
+
+        ``lengths``: the controller's current (L0, a, L1), e.g. with an estimated trailer
+        length, which places the trailer on the slot line (default :attr:`lengths`)."""
         if name not in PHASES:
             raise ValueError(f"phase must be one of {', '.join(map(repr, PHASES))}; got {name!r}")
+        model = self.lengths if lengths is None else tuple(float(v) for v in lengths)
+        L = (model[0], model[1], model[2])
         st = np.asarray(state, dtype=float).reshape(-1)
         rate = self.params.max_steer_rate_radps
         if name == "forward":
             kappa0 = float(self.path.curvature[0])
             # Steer onto the path's initial curvature at rest before moving off.
-            dwell = abs(math.atan(self.lengths[0] * kappa0) - st[4]) / (0.5 * rate)
+            dwell = abs(math.atan(L[0] * kappa0) - st[4]) / (0.5 * rate)
             profile = SpeedProfile.trapezoid(self.path.length, self.forward_speed, self.accel,
                                              dwell)
-            return PhaseReference("forward", profile, +1, "path", self.lengths, path=self.path,
+            return PhaseReference("forward", profile, +1, "path", L, path=self.path,
                                   end=self.goal)
         dwell = abs(st[4]) / (0.5 * rate)  # straighten the wheels at rest first
         if name == "straighten":
@@ -425,15 +431,15 @@ class Reference:
             profile = SpeedProfile.trapezoid(dist, self.forward_speed, self.accel, dwell)
             end_st = start + dist
             ex, ey = (float(c) for c in self.slot.point(end_st))
-            return PhaseReference("straighten", profile, +1, "line", self.lengths,
+            return PhaseReference("straighten", profile, +1, "line", L,
                                   slot=self.slot, station0=start,
                                   end={"x": ex, "y": ey, "heading": self.slot.heading_rad,
                                        "station": end_st})
-        start = float(self.slot.station(trailer_axle(st, self.lengths)))
+        start = float(self.slot.station(trailer_axle(st, L)))
         dist = max(0.0, start - self.stop_station)
         profile = SpeedProfile.trapezoid(dist, self.reverse_speed, self.accel, dwell)
         ex, ey = (float(c) for c in self.slot.point(self.stop_station))
-        return PhaseReference("reverse", profile, -1, "line", self.lengths, slot=self.slot,
+        return PhaseReference("reverse", profile, -1, "line", L, slot=self.slot,
                               station0=start,
                               end={"x": ex, "y": ey, "heading": self.slot.heading_rad,
                                    "station": self.stop_station})

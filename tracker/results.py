@@ -124,6 +124,9 @@ class TrackResult:
     leg: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     """(n,) 0-based leg of each step: the reference's legs in order, or for the paper's
     phases 0 (forward, straighten) and 1 (reverse)."""
+    model_trailer_length_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """(n+1,) the trailer length L1 the controller's model used from each sample on: the
+    online estimate with ``estimate_trailer_length``, else the nominal length."""
 
     @property
     def success(self) -> bool:

@@ -249,6 +249,11 @@ class TrackerSettings:
     """After this many failed solves in a row the truck brakes to a stop and the run ends."""
     standstill_mps: float = 0.01
     """Speed below which the truck counts as stopped (phase changes need a stop)."""
+    estimate_trailer_length: bool = False
+    """Estimate the trailer's length (kingpin to axle) online from the measured headings,
+    hitch and steering (:class:`tracker.estimation.TrailerLengthEstimator`) and give it to
+    the NMPC's model and to the reverse phase's geometry; off: the vehicle's nominal length
+    throughout."""
     tolerances: ParkTolerances = field(default_factory=ParkTolerances)
     """The independent 'parked' checks of the final state."""
     solver_options: Mapping[str, Any] = field(default_factory=dict)
@@ -289,6 +294,9 @@ class TrackerSettings:
             _finite(owner, name, getattr(self, name), minimum=0.0)
         for name in ("straighten_hitch_deg", "phase_timeout_s", "max_time_s", "standstill_mps"):
             _finite(owner, name, getattr(self, name), minimum=0.0, strict=True)
+        if not isinstance(self.estimate_trailer_length, bool):
+            raise ValueError(f"{owner}.estimate_trailer_length must be true or false, "
+                             f"got {self.estimate_trailer_length!r}")
         for name, cls in (("weights", TrackerWeights), ("tolerances", ParkTolerances)):
             if not isinstance(getattr(self, name), cls):
                 raise ValueError(f"{owner}.{name} must be a {cls.__name__}, "
