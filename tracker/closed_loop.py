@@ -27,6 +27,7 @@ from tracker.results import (
     TrackResult,
     TrackStatus,
 )
+from tracker.retarget import RetargetedLeg
 from tracker.settings import PHASES, TrackerSettings
 from vehicle.clearance import ClearanceReport, certify_trajectory_clearance
 from vehicle.geometry import swept_envelope
@@ -181,7 +182,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
             if set_lengths is not None:
                 set_lengths(estimator.lengths)
         model_l1.append(reference.lengths[2] if estimator is None
-                        else estimator.trailer_length)
+                        else float(estimator.lengths[2]))
         if sr is None:
             rec.add(applied, label, "braking", 0, 0.0, False, t, plant.state, x_meas)
         else:
@@ -196,12 +197,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
 
     for name, leg_index in stages:
         rec.current_leg = leg_index
-        # The paper's slot-line phases place the trailer with the model's current length;
-        # legs track the plan's trailer path as planned.
-        lengths = None if estimator is None else tuple(estimator.lengths)
-        ref: PhaseReference | LegPhase = (reference.phase(name, x_meas, lengths)
-                                          if not reference.legs
-                                          else leg_phase(reference, leg_index, x_meas))
+        ref = _stage_reference(reference, name, leg_index, x_meas, estimator)
         tau, braked = 0.0, False
         while True:
             if t >= s.max_time_s - 1e-9:
@@ -280,6 +276,23 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
                        straighten_room_m=reference.straighten_room_m,
                        leg=np.array(rec.leg, dtype=int),
                        model_trailer_length_m=np.array(model_l1))
+
+
+def _stage_reference(reference: Reference, name: str, leg_index: int, x_meas: np.ndarray,
+                     estimator: TrailerLengthEstimator | None,
+                     ) -> PhaseReference | LegPhase | RetargetedLeg:
+    """The reference of one stage. With an estimated trailer length the paper's slot-line
+    phases place the trailer with it, and a leg's hitch, steering and tractor poses are
+    re-shaped for it: the plan's trailer path stays the target, so a trailer longer than
+    planned still reaches the cusp on its planned pose (and the stall along its planned
+    path)."""
+    if not reference.legs:
+        lengths = None if estimator is None else tuple(estimator.lengths)
+        return reference.phase(name, x_meas, lengths)
+    leg = leg_phase(reference, leg_index, x_meas)
+    if estimator is None:
+        return leg
+    return RetargetedLeg(leg, lambda: estimator.lengths)
 
 
 def _stages(reference: Reference, phases: tuple[str, ...]) -> list[tuple[str, int]]:

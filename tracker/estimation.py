@@ -50,22 +50,28 @@ class TrailerLengthEstimator:
         The estimate's range as factors of the nominal L1.
     prior_windows
         Weight of the nominal value, in windows of the gate's excitation.
+    resolution_m
+        :attr:`lengths` gives L1 rounded to this: a converged estimate then leaves the
+        model (and its warm start) alone from step to step, and one that has not moved off
+        the nominal length gives the nominal model exactly.
     """
 
     def __init__(self, lengths: Any, dt: float, window_steps: int = 20,
                  forgetting: float = 0.995, min_heading_change_rad: float = 0.03,
-                 bounds: tuple[float, float] = (0.75, 1.35), prior_windows: float = 3.0) -> None:
+                 bounds: tuple[float, float] = (0.75, 1.35), prior_windows: float = 3.0,
+                 resolution_m: float = 0.01) -> None:
         L0, a, L1 = (float(v) for v in np.asarray(lengths, dtype=float).reshape(3))
         if not (L0 > 0 and L1 > 0 and dt > 0 and window_steps >= 1 and 0 < forgetting <= 1
-                and 0 < bounds[0] <= 1 <= bounds[1] and prior_windows > 0):
+                and 0 < bounds[0] <= 1 <= bounds[1] and prior_windows > 0 and resolution_m > 0):
             raise ValueError("TrailerLengthEstimator: lengths, dt, window_steps, forgetting, "
-                             "bounds or prior_windows out of range")
+                             "bounds, prior_windows or resolution_m out of range")
         self.L0, self.a, self.nominal = L0, a, L1
         self.dt, self.window = dt, window_steps
         self.forgetting = forgetting
         self.min_excitation = min_heading_change_rad * L1  # in units of ∫φ dt [m rad]
         self.bounds = (bounds[0] * L1, bounds[1] * L1)
         self._prior = prior_windows * self.min_excitation ** 2
+        self.resolution = resolution_m
         self.reset()
 
     def reset(self) -> None:
@@ -84,12 +90,14 @@ class TrailerLengthEstimator:
         """The current estimate of L1 [m], within :attr:`bounds`."""
         inv = self._sxy / self._sxx
         lo, hi = self.bounds
-        return lo if not inv > 1.0 / hi else min(hi, max(lo, 1.0 / inv))
+        # 1/L1 at or below 1/hi (zero or negative included) is the longest plausible trailer
+        return hi if not inv > 1.0 / hi else max(lo, 1.0 / inv)
 
     @property
     def lengths(self) -> np.ndarray:
-        """(L0, a, L1) with the estimated L1."""
-        return np.array([self.L0, self.a, self.trailer_length])
+        """(L0, a, L1) with the estimated L1 to :attr:`resolution` (nominal + whole steps)."""
+        steps = round((self.trailer_length - self.nominal) / self.resolution)
+        return np.array([self.L0, self.a, self.nominal + steps * self.resolution])
 
     def _g(self, x: np.ndarray) -> float:
         """φ / v at a measurement: sin ψ + a κ0 cos ψ."""

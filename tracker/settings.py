@@ -249,11 +249,12 @@ class TrackerSettings:
     """After this many failed solves in a row the truck brakes to a stop and the run ends."""
     standstill_mps: float = 0.01
     """Speed below which the truck counts as stopped (phase changes need a stop)."""
-    estimate_trailer_length: bool = False
+    estimate_trailer_length: bool = True
     """Estimate the trailer's length (kingpin to axle) online from the measured headings,
     hitch and steering (:class:`tracker.estimation.TrailerLengthEstimator`) and give it to
-    the NMPC's model and to the reverse phase's geometry; off: the vehicle's nominal length
-    throughout."""
+    the NMPC's model and to the references' trailer geometry (the slot-line phases; legs
+    keep the plan's trailer path with the hitch and tractor re-shaped for it). A trailer of
+    the nominal length leaves the model nominal; false: the nominal length throughout."""
     tolerances: ParkTolerances = field(default_factory=ParkTolerances)
     """The independent 'parked' checks of the final state."""
     solver_options: Mapping[str, Any] = field(default_factory=dict)

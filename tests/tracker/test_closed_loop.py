@@ -91,7 +91,8 @@ def test_speed_limits_hold_with_mismatch_and_noise(params: VehicleParams) -> Non
     slot = Slot(0.0, 0.0, 90.0, 3.6, 6.0)
     path = straight_path(0.3, 20.0, 92.0, 12.0)
     settings = TrackerSettings(solver="rti", straighten_max_distance_m=6.0,
-                               forward_speed_kmh=8.0, reverse_speed_kmh=3.0)
+                               forward_speed_kmh=8.0, reverse_speed_kmh=3.0,
+                               estimate_trailer_length=False)
     tracker = NmpcTracker(params, settings)
     ref = Reference(path, slot, params, settings)
     plant = Plant(params, start_state(path), Mismatch(trailer_wheelbase_scale=1.1),
