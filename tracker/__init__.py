@@ -2,6 +2,7 @@
 
 from tracker.backends import Backend, IpoptBackend, RtiBackend, RtiCBackend
 from tracker.closed_loop import run
+from tracker.estimation import TrailerLengthEstimator
 from tracker.formulation import Formulation
 from tracker.metrics import TrackMetrics
 from tracker.nmpc import NmpcTracker
@@ -48,5 +49,6 @@ __all__ = [
     "TrackerSettings",
     "TrackerWeights",
     "TrackingError",
+    "TrailerLengthEstimator",
     "run",
 ]
