@@ -336,20 +336,22 @@ def sweep(solvers: tuple[str, ...]) -> None:
 
 def noisy(repeats: int = 2) -> None:
     """IPOPT's step-time tail under mismatch and noise: the default (warm steps capped at
-    10 iterations) beside the same NMPC uncapped (the cap raised to the 100 of max_iter).
+    :data:`tracker.backends.WARM_MAX_ITER` iterations) beside the same NMPC with a cap of 10
+    and uncapped (the cap raised to the 100 of max_iter).
 
-    Both run the full manoeuvre from each start heading on the same seeded plant, one after
+    All run the full manoeuvre from each start heading on the same seeded plant, one after
     the other and in alternating order (ABBA over ``repeats``), so machine load falls on
-    both alike; the ratios are the result.
+    all alike; the ratios are the result.
     """
     params = VehicleParams()
     settings = TrackerSettings(solver="ipopt")
     trackers = {"capped": NmpcTracker(params, settings)}
-    uncapped = NmpcTracker(params, settings)
-    uncapped.backend = IpoptBackend(uncapped.formulation, settings.solver_options,
-                                    warm_max_iter=100)  # the cap at max_iter: never reached
-    trackers["uncapped"] = uncapped
-    variants = ("uncapped", "capped")
+    for name, cap in (("cap10", 10), ("uncapped", 100)):  # 100: max_iter, never reached
+        tracker = NmpcTracker(params, settings)
+        tracker.backend = IpoptBackend(tracker.formulation, settings.solver_options,
+                                       warm_max_iter=cap)
+        trackers[name] = tracker
+    variants = ("uncapped", "cap10", "capped")
     print(f"{'hdg':>3s} {'variant':9s} {'status':8s} {'med_ms':>7s} {'p99_ms':>7s} "
           f"{'max_ms':>7s} {'it_p99':>6s} {'it_max':>6s} {'capped':>6s} {'fb':>3s} "
           f"{'lat_m':>7s} {'head°':>7s}")
@@ -376,7 +378,9 @@ def noisy(repeats: int = 2) -> None:
                       f"{m.fallbacks:3d} {m.final_lateral_error_m:7.4f} "
                       f"{m.final_heading_error_deg:7.3f}", flush=True)
         p99 = {k: np.mean([np.percentile(t, 99) for t in v]) for k, v in times.items()}
-        print(f"{heading:3.0f} p99 capped / uncapped = {p99['capped'] / p99['uncapped']:.2f}")
+        print(f"{heading:3.0f} p99 capped / uncapped = {p99['capped'] / p99['uncapped']:.2f}, "
+              f"capped / cap10 = {p99['capped'] / p99['cap10']:.2f}; capped p99 "
+              f"{', '.join(f'{np.percentile(t, 99):.2f}' for t in times['capped'])} ms")
 
 
 def main() -> None:

@@ -65,11 +65,13 @@ CASADI_NLPSOL_KEYS = frozenset({
 OK_IPOPT = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT statuses of a converged step."""
 _CAPPED = "Maximum_Iterations_Exceeded"
-WARM_MAX_ITER = 10
+WARM_MAX_ITER = 7
 """Default iteration cap of a warm IPOPT step: one that has not converged by then applies its
 iterate when that keeps every limit (:meth:`IpoptBackend.capped_ok`), since the step-time
-tail is these long solves. Cold steps (phase starts) and iterates that break a limit go on,
-up to ``ipopt.max_iter`` in all; reaching that is a failed step."""
+tail is these long solves (under measurement noise a warm step needs several iterations
+where bounds switch between active and inactive; a nominal warm step rarely more than
+three). Cold steps (phase starts) and iterates that break a limit go on, up to
+``ipopt.max_iter`` in all; reaching that is a failed step."""
 CAPPED_APPLIED = "Capped_At_Feasible_Iterate"
 """Step status of a warm step stopped at the cap whose iterate was applied."""
 CAPPED_MAX_VIOLATION = 1e-6
