@@ -118,7 +118,18 @@ def ipopt_options(user: Any) -> dict[str, Any]:
     return merged
 
 
-class IpoptBackend:
+class _WarmStarted:
+    """A backend whose warm start between steps is the last solve's multipliers."""
+
+    lam: tuple[np.ndarray, np.ndarray] | None = None
+    """The last solve's multipliers (bounds, constraints); None: start cold."""
+
+    def reset(self) -> None:
+        """Forget the multipliers (the next solve starts without an active set)."""
+        self.lam = None
+
+
+class IpoptBackend(_WarmStarted):
     """Each step solved by IPOPT, warm-started from the shifted plan and multipliers.
 
     Parameters
@@ -144,11 +155,6 @@ class IpoptBackend:
         self._io = Buffered(self.solver)
         self._io.inputs["lbg"][:] = f.lbg
         self._io.inputs["ubg"][:] = f.ubg
-        self.lam: tuple[np.ndarray, np.ndarray] | None = None
-        """The last solution's multipliers (bounds, constraints): the next dual start."""
-
-    def reset(self) -> None:
-        """Forget the multipliers."""
         self.lam = None
 
     def solve(self, w_prev: np.ndarray | None, p: np.ndarray, lbx: np.ndarray,
@@ -240,7 +246,7 @@ def rti_functions(formulation: Formulation, settings: TrackerSettings) -> dict[s
             "F": f.F}
 
 
-class RtiBackend:
+class RtiBackend(_WarmStarted):
     """The real-time iteration: Gauss-Newton SQP steps, QPs in place on shared buffers.
 
     Parameters
@@ -288,11 +294,6 @@ class RtiBackend:
             self._qp_cold_io.share_input(name, arr)
         self._adw_io = Buffered(funs["a_dw"])
         self._adw_io.share_input("i0", self._qpd_io.outputs[self._qp_data.name_out(2)])
-        self.lam: tuple[np.ndarray, np.ndarray] | None = None
-        """The last QP's multipliers (bounds, constraints): the next active set."""
-
-    def reset(self) -> None:
-        """Forget the active set."""
         self.lam = None
 
     def solve(self, w_prev: np.ndarray | None, p: np.ndarray, lbx: np.ndarray,

@@ -6,7 +6,9 @@ reference window of the current phase and the speed it applied last; the returne
 held over the step (zero-order hold). Phases end when their reference has come to rest and
 the truck has stopped. Whether the truck is parked is decided afterwards by independent
 checks of the final true state (:func:`parked_checks`), not by the solver; in a yard also by
-the certified clearance of the whole driven motion (no contact at any time).
+the certified clearance of the whole driven motion (no contact at any time). With
+``estimate_trailer_length`` the trailer's length is estimated from the measurements as the
+loop runs (:mod:`tracker.estimation`) and given to the controller's model and references.
 """
 
 from __future__ import annotations
@@ -159,9 +161,11 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
     accel = reference.accel_limit
     rec = _Recorder(plant.state, plant.measure())
     x_meas = rec.measured[0]
-    estimator = (TrailerLengthEstimator(reference.lengths, dt) if s.estimate_trailer_length
-                 else None)
+    # (a controller without set_model_lengths keeps its nominal model, and so do the
+    # references, which must match it)
     set_lengths = getattr(controller, "set_model_lengths", None)
+    estimator = (TrailerLengthEstimator(reference.lengths, dt)
+                 if s.estimate_trailer_length and set_lengths is not None else None)
     if estimator is not None:
         estimator.update(x_meas, 0.0)
     model_l1 = [reference.lengths[2]]
@@ -179,8 +183,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         x_meas = plant.measure()
         if estimator is not None:
             estimator.update(x_meas, v_prev)
-            if set_lengths is not None:
-                set_lengths(estimator.lengths)
+            set_lengths(estimator.lengths)  # type: ignore[misc]
         model_l1.append(reference.lengths[2] if estimator is None
                         else float(estimator.lengths[2]))
         if sr is None:
