@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
 
-from tracker.reference import SampledPath, Slot
+from tests.tracker.conftest import straight_path
+from tracker.nmpc import NmpcTracker
+from tracker.reference import Reference, SampledPath, Slot
 from tracker.settings import (
     InputWeights,
     ParkTolerances,
@@ -15,6 +18,7 @@ from tracker.settings import (
     TrackerSettings,
     TrackerWeights,
 )
+from vehicle.params import Limits, VehicleParams
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
@@ -68,3 +72,25 @@ def test_sampled_path_and_slot_validate() -> None:
                     curvature=np.zeros(3))
     with pytest.raises(ValueError, match=r"Slot.width_m must be > 0"):
         Slot(width_m=0.0)
+
+
+def test_limits_are_resolved_once_and_shared() -> None:
+    params = VehicleParams()
+    settings = TrackerSettings(reverse_speed_kmh=3.0, max_hitch_deg=50.0)
+    limits = settings.limits(params)
+    assert limits == Limits.resolve(params, reverse_speed_kmh=3.0, max_hitch_deg=50.0)
+    assert limits.forward_speed_mps == params.forward_speed_mps
+    assert limits.reverse_speed_mps == 3.0 / 3.6
+    assert limits.accel_mps2 == params.max_accel_mps2
+    assert limits.max_hitch_rad == math.radians(50.0)
+    assert (limits.max_steer_rad, limits.max_steer_rate_radps) == (
+        params.max_steer_rad, params.max_steer_rate_radps)
+    tracker = NmpcTracker(params, dataclasses.replace(settings, horizon=5))
+    ref = Reference(straight_path(0.0, 0.0, 0.0, 5.0), Slot(x_m=10.0, y_m=0.0, heading_deg=0.0),
+                    params, settings, limits=tracker.limits)
+    assert ref.limits is tracker.limits
+    assert ref.reverse_speed == limits.reverse_speed_mps  # speed_margin 0: cruise at the limit
+    assert tracker.speed_limits["reverse"] == (-limits.reverse_speed_mps, 0.0)
+    assert tracker.max_hitch == limits.max_hitch_rad
+    assert settings.speed_limits_mps(params) == (limits.forward_speed_mps,
+                                                limits.reverse_speed_mps)
