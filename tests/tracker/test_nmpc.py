@@ -168,3 +168,33 @@ def test_iteration_cap_applies_only_iterates_that_keep_the_limits(
         assert step.success and not step.fallback
         longest = max(longest, step.iterations)
     assert longest > 2  # some steps did go on past the cap
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "rti"])
+def test_model_lengths_are_parameters_not_a_rebuild(solver: str, params: VehicleParams) -> None:
+    # the same built problem predicts with whatever lengths the step is given
+    settings = TrackerSettings(solver=solver, horizon=10)
+    tracker = NmpcTracker(params, settings)
+    path = clothoid_path(start=(-10.0, 10.0, 30.0))
+    ref = Reference(path, Slot(0.0, 0.0, 90.0, 3.6, 16.0), params, settings)
+    x = start_state(path)
+    x[3] -= 0.2  # a hitch angle: the trailer's response depends on L1
+    window = ref.phase("forward", x).window(0.0, settings.horizon, settings.dt_s)
+    backend = tracker.backend
+    predicted = {}
+    for scale in (1.0, 1.1):
+        lengths = params.scaled(trailer_wheelbase=scale).lengths
+        tracker.reset()
+        tracker.set_model_lengths(lengths)
+        sr = tracker.step(x, window, "forward", 0.0)
+        assert sr.success and tracker.backend is backend
+        F = step_function(params.scaled(trailer_wheelbase=scale), settings.dt_s)
+        defects = [np.max(np.abs(np.asarray(F(sr.states[k], sr.inputs[k])).ravel()
+                                 - sr.states[k + 1])) for k in range(settings.horizon)]
+        assert max(defects) <= 1e-6
+        predicted[scale] = sr.states[:, 3]
+    assert np.max(np.abs(predicted[1.1] - predicted[1.0])) > 1e-4
+    tracker.reset()
+    assert tracker.model_lengths.tolist() == params.lengths.tolist()
+    with pytest.raises(ValueError, match="lengths must be 3 finite numbers"):
+        tracker.set_model_lengths([3.8, 0.3])
