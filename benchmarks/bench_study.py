@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from scenarios.pipeline import run_case
-from scenarios.study import build_cases, parse_vary, run_study
+from scenarios.jobs.pipeline import run_case
+from scenarios.jobs.study import build_cases, parse_vary, run_study
 
 SOURCE = "paper-perpendicular"
 
@@ -70,8 +70,8 @@ def solver_comparison(solvers: tuple[str, ...], quick: bool = False) -> dict[str
     by case (machine load hits all alike): time per case and the share of a case spent
     outside the controller (plant integration, references, metrics, planning around its NLP)."""
     if "rti-c" in solvers:  # compile (or find in the cache) before any case is timed
-        from scenarios.convert import tracker_settings
-        from scenarios.loader import load
+        from scenarios.spec.convert import tracker_settings
+        from scenarios.spec.loader import load
         from tracker.nmpc import NmpcTracker
 
         scenario = load(SOURCE, ("tracker.solver=rti-c",))

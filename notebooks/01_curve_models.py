@@ -23,11 +23,11 @@
 # * **B-spline**: an interpolating cubic through five data points (§3.3),
 # * **hybrid**: cubic–quadratic–cubic, tangent-continuous joints (§3.4).
 #
-# This notebook re-evaluates every printed scheme *exactly* (`planner.paper.reproduce()`, the
-# same code as `semipark paper`): lengths by adaptive quadrature, and minimum radii as
+# This notebook re-evaluates every printed scheme *exactly* (`scenarios.paper.schemes.reproduce()`,
+# the same code as `semipark paper`): lengths by adaptive quadrature, and minimum radii as
 # **certified** lower bounds over the whole curve, not sampled. Then it puts them beside the
 # **Dubins bound** (no path with R ≥ 15 m can be shorter) and beside the paths that semipark's
-# planner optimises for each model (`scenarios.pipeline.plan_scenario`, what `semipark track`
+# planner optimises for each model (`scenarios.jobs.pipeline.plan_scenario`, what `semipark track`
 # plans).
 #
 # Everything runs top to bottom without interaction, in well under a minute (the G2 hybrid
@@ -40,10 +40,10 @@ from IPython.display import Markdown, display
 
 from planner import metrics
 from planner.dubins import dubins_shortest
-from planner.paper import GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M, START, reproduce
 from scenarios import load
-from scenarios.figures import draw_limit, draw_slot, new_figure, plane_axes, show
-from scenarios.pipeline import plan_scenario
+from scenarios.jobs.pipeline import plan_scenario
+from scenarios.paper.schemes import GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M, START, reproduce
+from scenarios.plots.figures import draw_limit, draw_slot, new_figure, plane_axes, show
 
 
 def meets_task(entry, tolerance_deg=5.0):
@@ -189,7 +189,7 @@ show(fig)
 #
 # The same task planned by semipark for each model and continuity, through the scenario
 # `paper-perpendicular` (the paper's Table 1, end heading 90° ± 5°) and
-# `scenarios.pipeline.plan_scenario`, exactly as `semipark track` plans:
+# `scenarios.jobs.pipeline.plan_scenario`, exactly as `semipark track` plans:
 #
 # * `g1`: tangent-continuous, like the paper;
 # * `g2`: curvature-continuous with a bounded curvature rate (a truck steers at a finite rate).

@@ -24,9 +24,9 @@
 # * `R_t`: weights on the last input of the horizon.
 #
 # Everything here goes through the same functions as `semipark track`: a scenario with
-# dotted overrides (`scenarios.load`), the planned path (`scenarios.pipeline.plan_scenario`,
-# `sampled_path`), the closed loop on the plant (`scenarios.pipeline.track`) and the report
-# figures (`scenarios.report`). Change the cell **Settings** below and run the notebook
+# dotted overrides (`scenarios.load`), the planned path (`scenarios.jobs.pipeline.plan_scenario`,
+# `sampled_path`), the closed loop on the plant (`scenarios.jobs.pipeline.track`) and the report
+# figures (`scenarios.plots.report`). Change the cell **Settings** below and run the notebook
 # again. With `CI` set, the sweep is small and uses the fast RTI solver.
 
 # %%
@@ -37,15 +37,15 @@ import numpy as np
 from IPython.display import Markdown, display
 
 from scenarios import load
-from scenarios.convert import tracker_settings
-from scenarios.figures import new_figure, show
-from scenarios.pipeline import plan_scenario, sampled_path, track
-from scenarios.report import (
+from scenarios.jobs.pipeline import plan_scenario, sampled_path, track
+from scenarios.plots.figures import new_figure, show
+from scenarios.plots.report import (
     figure_errors,
     figure_scene,
     figure_time_series,
     tracking_summary,
 )
+from scenarios.spec.convert import tracker_settings
 
 FAST = bool(os.environ.get("CI"))
 

@@ -21,7 +21,7 @@
 #         --vary tracker.horizon=20,30 --out out/study
 #
 # This notebook reads such a file and plots it with the same functions the command uses
-# (`scenarios.study.read_results`, `scenarios.study_report.rows`, `markdown`,
+# (`scenarios.jobs.study.read_results`, `scenarios.plots.study.rows`, `markdown`,
 # `plot_against`), plus a few views of its own.
 #
 # Set `RESULTS` to a study folder or its `results.jsonl` (or the environment variable
@@ -37,9 +37,10 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from scenarios import study, study_report
-from scenarios.figures import new_figure, show
-from scenarios.pipeline import run_case
+from scenarios.jobs import study
+from scenarios.jobs.pipeline import run_case
+from scenarios.plots import study as study_report
+from scenarios.plots.figures import new_figure, show
 
 FAST = bool(os.environ.get("CI"))
 

@@ -12,14 +12,14 @@ from typing import TYPE_CHECKING
 
 import yaml
 
-from scenarios.errors import InputError
-from scenarios.loader import DEFAULT_SCENARIO, bundled_names, load
-from scenarios.outputs import check_writable_file, prepare_out_dir
-from scenarios.schema import Scenario
+from scenarios.io.outputs import check_writable_file, prepare_out_dir
+from scenarios.spec.errors import InputError
+from scenarios.spec.loader import DEFAULT_SCENARIO, bundled_names, load
+from scenarios.spec.schema import Scenario
 from tracker.compiler import CompileError, CompilerNotFoundError
 
 if TYPE_CHECKING:
-    from scenarios.pipeline import CaseOutcome
+    from scenarios.jobs.pipeline import CaseOutcome
 
 
 class _Parser(argparse.ArgumentParser):
@@ -40,7 +40,7 @@ def _add_scenario_arguments(parser: argparse.ArgumentParser, optional: bool = Tr
 
 
 def _cmd_apron(args: argparse.Namespace) -> int:
-    from scenarios import apron_cmd
+    from scenarios.commands import apron as apron_cmd
 
     return apron_cmd.run(args)
 
@@ -57,7 +57,7 @@ def _dump(scenario: Scenario) -> str:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from scenarios.yard_build import build_yard, describe_yard
+    from scenarios.spec.yard_build import build_yard, describe_yard
 
     scenario = load(args.scenario, args.overrides)
     print(f"# {args.scenario}: valid")
@@ -69,7 +69,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from scenarios.open_loop import run_open_loop
+    from scenarios.jobs.open_loop import run_open_loop
 
     out = prepare_out_dir(args.out)
     scenario = load(args.scenario, args.overrides)
@@ -79,15 +79,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from scenarios import plan_cmd
-    from scenarios.convert import plan_settings, plan_task
+    from scenarios.commands import plan as plan_cmd
+    from scenarios.spec.convert import plan_settings, plan_task
 
     scenario = load(args.scenario, args.overrides)
     return plan_cmd.run(args, plan_task(scenario), plan_settings(scenario), scenario)
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from scenarios import paper_cmd
+    from scenarios.commands import paper as paper_cmd
 
     return paper_cmd.run(args)
 
@@ -135,8 +135,8 @@ def _print_track(outcome: CaseOutcome) -> None:
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    from scenarios import report
-    from scenarios.pipeline import run_scenario
+    from scenarios.jobs.pipeline import run_scenario
+    from scenarios.plots import report
 
     out = prepare_out_dir(args.out)
     json_path = check_writable_file(args.json) if args.json else None
@@ -161,8 +161,9 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from scenarios import study, study_report
-    from scenarios.pipeline import run_case
+    from scenarios.jobs import study
+    from scenarios.jobs.pipeline import run_case
+    from scenarios.plots import study as study_report
 
     if not args.vary:
         raise InputError("semipark study: give at least one --vary KEY=SPEC, "
@@ -209,14 +210,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory")
     p.set_defaults(func=_cmd_simulate)
 
-    from scenarios import paper_cmd, plan_cmd
+    from scenarios.commands import paper as paper_cmd
+    from scenarios.commands import plan as plan_cmd
 
     p = sub.add_parser("plan", help="plan the forward leg: optimal, certified control points")
     _add_scenario_arguments(p)
     plan_cmd.add_arguments(p)
     p.set_defaults(func=_cmd_plan)
 
-    from scenarios import apron_cmd
+    from scenarios.commands import apron as apron_cmd
 
     p = sub.add_parser("apron", help="the smallest apron depth at which the alley dock plans "
                                      "certified, beside the paper manoeuvre and the rule of "
@@ -251,7 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.set_defaults(func=_cmd_study)
 
-    from scenarios import export_cmd
+    from scenarios.commands import export_tracker as export_cmd
 
     p = sub.add_parser("export-tracker", help="write the RTI tracker as C (sources, header, "
                                               "Makefile, a case runner and a recorded case)")

@@ -19,9 +19,9 @@ import pytest
 from planner.plan import plan
 from planner.settings import PlanSettings, PlanTask
 from scenarios.cli import main
-from scenarios.loader import load
-from scenarios.pipeline import run_scenario
-from scenarios.study import RESULTS, read_results
+from scenarios.jobs.pipeline import run_scenario
+from scenarios.jobs.study import RESULTS, read_results
+from scenarios.spec.loader import load
 from tracker.closed_loop import STATUSES, run
 from tracker.nmpc import NmpcTracker, StepResult
 from tracker.reference import Reference, RefWindow, SampledPath, Slot
@@ -319,16 +319,16 @@ def no_solves(monkeypatch):
     def forbidden(*args: Any, **kwargs: Any) -> Any:
         raise AssertionError("a solve started before the output path was checked")
 
-    import scenarios.paper_cmd
-    import scenarios.pipeline
-    import scenarios.plan_cmd
-    import scenarios.study
+    import scenarios.commands.paper
+    import scenarios.commands.plan
+    import scenarios.jobs.pipeline
+    import scenarios.jobs.study
 
-    monkeypatch.setattr(scenarios.plan_cmd, "plan", forbidden)
-    monkeypatch.setattr(scenarios.pipeline, "run_scenario", forbidden)
-    monkeypatch.setattr(scenarios.pipeline, "run_case", forbidden)
-    monkeypatch.setattr(scenarios.study, "run_study", forbidden)
-    monkeypatch.setattr(scenarios.paper_cmd, "reproduce", forbidden)
+    monkeypatch.setattr(scenarios.commands.plan, "plan", forbidden)
+    monkeypatch.setattr(scenarios.jobs.pipeline, "run_scenario", forbidden)
+    monkeypatch.setattr(scenarios.jobs.pipeline, "run_case", forbidden)
+    monkeypatch.setattr(scenarios.jobs.study, "run_study", forbidden)
+    monkeypatch.setattr(scenarios.commands.paper, "reproduce", forbidden)
 
 
 def _blocked(tmp_path: Path) -> tuple[Path, Path]:

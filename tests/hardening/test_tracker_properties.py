@@ -13,8 +13,8 @@ import numpy as np
 from hypothesis import event, example, given
 from hypothesis import strategies as st
 
-from scenarios.loader import load
-from scenarios.pipeline import run_scenario
+from scenarios.jobs.pipeline import run_scenario
+from scenarios.spec.loader import load
 from tests.hardening.conftest import scaled
 from tracker.closed_loop import STATUSES
 from tracker.nmpc import NmpcTracker

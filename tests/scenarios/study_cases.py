@@ -4,7 +4,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from scenarios.loader import load
+from scenarios.spec.loader import load
 
 
 def geometry_case(source: str, overrides: tuple[str, ...]) -> dict[str, Any]:

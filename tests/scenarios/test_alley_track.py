@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from scenarios.cli import main
-from scenarios.pipeline import legs_path
+from scenarios.jobs.pipeline import legs_path
 from tracker.legs import Leg
 
 ALLEY_YAML = (resources.files("scenarios") / "library" / "dock-alley.yaml").read_text(

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scenarios.apron_cmd import TOLERANCE_M, Probe, bisect_depth, rig_length_m
 from scenarios.cli import main
+from scenarios.commands.apron import TOLERANCE_M, Probe, bisect_depth, rig_length_m
 from vehicle.geometry import tractor_polygon, trailer_polygon
 from vehicle.params import VehicleParams
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from scenarios import export_cmd
 from scenarios.cli import main
+from scenarios.commands import export_tracker as export_cmd
 from tracker.compiler import find_compiler
 from tracker.rti_export import PARAMETER_MEANING
 

@@ -7,7 +7,7 @@ import pytest
 from pydantic import ValidationError
 
 from scenarios import InputError, bundled_names, load
-from scenarios.loader import DEFAULT_SCENARIO
+from scenarios.spec.loader import DEFAULT_SCENARIO
 
 GOOD = """\
 name: tiny
@@ -172,7 +172,7 @@ def test_radius_limit_follows_the_vehicle():
 
 
 def test_partial_weight_section_keeps_the_other_defaults():
-    from scenarios.convert import tracker_settings
+    from scenarios.spec.convert import tracker_settings
     from tracker.settings import TrackerSettings
 
     s = load(DEFAULT_SCENARIO, ["tracker.weights.forward.Q_p.lateral=300"])
@@ -183,7 +183,7 @@ def test_partial_weight_section_keeps_the_other_defaults():
 
 
 def test_planner_section_maps_to_plan_settings_with_vehicle_sharpness():
-    from scenarios.convert import plan_settings, plan_task
+    from scenarios.spec.convert import plan_settings, plan_task
 
     s = load(DEFAULT_SCENARIO, ["vehicle.max_steer_rate_deg_s=10", "start.steer_deg=5"])
     settings = plan_settings(s)

@@ -5,8 +5,7 @@ import json
 
 import pytest
 
-from scenarios.errors import InputError
-from scenarios.study import (
+from scenarios.jobs.study import (
     RESULTS,
     StudyInterruptedError,
     append_result,
@@ -17,6 +16,7 @@ from scenarios.study import (
     read_results,
     run_study,
 )
+from scenarios.spec.errors import InputError
 from tests.scenarios.study_cases import dying_case, geometry_case
 
 SOURCE = "paper-perpendicular"

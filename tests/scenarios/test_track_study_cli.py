@@ -7,7 +7,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from scenarios.cli import main
-from scenarios.report import TRAJECTORY_COLUMNS
+from scenarios.plots.report import TRAJECTORY_COLUMNS
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +56,9 @@ def test_figures_and_animation_are_written(tracked):
 
 
 def test_figure_artists(tracked):
-    from scenarios import report
-    from scenarios.loader import load
-    from scenarios.pipeline import run_scenario
+    from scenarios.jobs.pipeline import run_scenario
+    from scenarios.plots import report
+    from scenarios.spec.loader import load
 
     outcome = run_scenario(load("paper-perpendicular", ["tracker.max_time_s=30"]))
     assert outcome.tracking is not None and outcome.path is not None

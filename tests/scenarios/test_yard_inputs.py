@@ -8,8 +8,8 @@ import pytest
 
 from scenarios import load
 from scenarios.cli import main
-from scenarios.convert import plan_task
-from scenarios.yard_build import build_yard
+from scenarios.spec.convert import plan_task
+from scenarios.spec.yard_build import build_yard
 
 BASE = """\
 name: yard-case

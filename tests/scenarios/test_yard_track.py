@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from scenarios.cli import main
-from scenarios.report import tracking_summary
-from scenarios.yard_figures import least_clearance
+from scenarios.plots.report import tracking_summary
+from scenarios.plots.yard_figures import least_clearance
 from tests.tracker.conftest import start_state, straight_path
 from tracker.closed_loop import run
 from tracker.nmpc import NmpcTracker

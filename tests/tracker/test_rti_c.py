@@ -11,10 +11,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from scenarios.convert import plant as scenario_plant
-from scenarios.convert import tracker_settings
-from scenarios.loader import bundled_names, load
-from scenarios.pipeline import plan_scenario, sampled_path, slot_of
+from scenarios.jobs.pipeline import plan_scenario, sampled_path, slot_of
+from scenarios.spec.convert import plant as scenario_plant
+from scenarios.spec.convert import tracker_settings
+from scenarios.spec.loader import bundled_names, load
 from tests.tracker.conftest import straight_path
 from tracker import codegen
 from tracker.closed_loop import run

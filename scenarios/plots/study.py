@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from scenarios.figures import new_figure, save
+from scenarios.plots.figures import new_figure, save
 
 METRIC_COLUMNS: tuple[tuple[str, str, str], ...] = (
     # (column, section of the record, key in it)

@@ -3,7 +3,7 @@
 Strict like the rest of the schema (unknown keys, wrong types, NaN and out-of-range values
 are rejected with the dotted key). Rules that need geometry — self-intersecting polygons,
 overlaps with the start pose or the target slot, stall widths against the trailer — are
-checked when the yard is built (:mod:`scenarios.yard_build`), also with the dotted key.
+checked when the yard is built (:mod:`scenarios.spec.yard_build`), also with the dotted key.
 """
 
 from __future__ import annotations

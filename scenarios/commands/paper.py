@@ -9,8 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from planner.paper import PaperEntry, PaperReport, reproduce
-from scenarios.outputs import check_writable_file, prepare_out_dir, write_json
+from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
+from scenarios.paper.schemes import PaperEntry, PaperReport, reproduce
 
 __all__ = ["add_arguments", "format_report", "run"]
 
@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     report = reproduce()
     print(format_report(report))
     if out_dir is not None:
-        from scenarios.report_paper import write_figures  # matplotlib only when asked
+        from scenarios.plots.paper import write_figures  # matplotlib only when asked
 
         paths = write_figures(report, out_dir)
         print(f"\nfigures: {len(paths)} PNG files in {out_dir}")

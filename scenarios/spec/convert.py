@@ -8,8 +8,8 @@ import math
 import numpy as np
 
 from planner.settings import PlanSettings, PlanTask
-from scenarios.schema import Scenario
-from scenarios.yard_build import build_yard, yard_slot
+from scenarios.spec.schema import Scenario
+from scenarios.spec.yard_build import build_yard, yard_slot
 from tracker.settings import TrackerSettings
 from vehicle.simulate import Mismatch, Noise, Plant
 

@@ -1,7 +1,7 @@
-"""Figures like the paper's Figs. 4–10, drawn from :func:`planner.paper.reproduce`.
+"""Figures like the paper's Figs. 4–10, drawn from :func:`scenarios.paper.schemes.reproduce`.
 
 Every plane plot has equal aspect and metres on both axes; limits (R_min, the goal heading
-band, curvature bounds) are dashed, the house style of :mod:`scenarios.figures`.
+band, curvature bounds) are dashed, the house style of :mod:`scenarios.plots.figures`.
 """
 
 from __future__ import annotations
@@ -16,8 +16,15 @@ from matplotlib.figure import Figure
 from planner.curves import BSpline
 from planner.dubins import dubins_shortest
 from planner.metrics import curvature, heading
-from planner.paper import GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M, START, PaperEntry, PaperReport
-from scenarios.figures import draw_limit, new_figure, plane_axes, save
+from scenarios.paper.schemes import (
+    GOAL,
+    GOAL_HEADING_DEG,
+    MIN_RADIUS_M,
+    START,
+    PaperEntry,
+    PaperReport,
+)
+from scenarios.plots.figures import draw_limit, new_figure, plane_axes, save
 
 __all__ = [
     "fig04_quadratic",

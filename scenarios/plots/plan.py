@@ -11,9 +11,9 @@ from planner.curves import BSpline
 from planner.dubins import dubins_lower_bound
 from planner.plan import PlanResult
 from planner.settings import PlanSettings, PlanTask
-from scenarios.figures import LIMIT_STYLE, new_figure, plane_axes, save
-from scenarios.schema import Scenario
-from scenarios.yard_figures import draw_least_clearance, draw_yard, least_clearance
+from scenarios.plots.figures import LIMIT_STYLE, new_figure, plane_axes, save
+from scenarios.plots.yard_figures import draw_least_clearance, draw_yard, least_clearance
+from scenarios.spec.schema import Scenario
 
 __all__ = ["write_plan_figures"]
 

@@ -22,12 +22,12 @@ import numpy as np
 
 from planner.plan import PlanResult, plan
 from planner.settings import Manoeuvre, PlanSettings, PlanTask
-from scenarios.convert import plan_settings, plan_task
-from scenarios.errors import InputError
-from scenarios.loader import load
-from scenarios.outputs import check_writable_file, prepare_out_dir, write_json
-from scenarios.report_plan import leg_states
-from scenarios.schema import Scenario
+from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
+from scenarios.plots.plan import leg_states
+from scenarios.spec.convert import plan_settings, plan_task
+from scenarios.spec.errors import InputError
+from scenarios.spec.loader import load
+from scenarios.spec.schema import Scenario
 from vehicle.geometry import tractor_corners, trailer_corners
 from vehicle.params import VehicleParams
 
@@ -200,7 +200,7 @@ def _default_low(scenario: Scenario) -> float:
 
 def run(args: argparse.Namespace) -> int:
     """Bisect the apron depth; exit 0 with a minimum, 1 when none up to the limit works."""
-    from scenarios.report_plan import write_plan_figures
+    from scenarios.plots.plan import write_plan_figures
 
     source, overrides = args.scenario, tuple(args.overrides)
     scenario = load(source, overrides)

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios import convert
-from scenarios.figures import draw_bodies, draw_slot, plane_axes, save
-from scenarios.outputs import write_json
-from scenarios.schema import Scenario
+from scenarios.io.outputs import write_json
+from scenarios.plots.figures import draw_bodies, draw_slot, plane_axes, save
+from scenarios.spec import convert
+from scenarios.spec.schema import Scenario
 from vehicle.kinematics import hitch_angle, steady_state_hitch, trailer_axle
 
 

@@ -13,11 +13,11 @@ import dataclasses
 import math
 from pathlib import Path
 
-from scenarios.convert import plant, tracker_settings
-from scenarios.errors import InputError
-from scenarios.loader import load
-from scenarios.outputs import prepare_out_dir
-from scenarios.pipeline import plan_scenario, sampled_path, slot_of
+from scenarios.io.outputs import prepare_out_dir
+from scenarios.jobs.pipeline import plan_scenario, sampled_path, slot_of
+from scenarios.spec.convert import plant, tracker_settings
+from scenarios.spec.errors import InputError
+from scenarios.spec.loader import load
 
 __all__ = ["add_arguments", "run"]
 

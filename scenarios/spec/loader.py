@@ -14,8 +14,8 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from scenarios.errors import InputError
-from scenarios.schema import Scenario, check_consistency
+from scenarios.spec.errors import InputError
+from scenarios.spec.schema import Scenario, check_consistency
 
 DEFAULT_SCENARIO = "paper-perpendicular"
 
@@ -247,7 +247,7 @@ def load(name_or_path: str | Path = DEFAULT_SCENARIO, overrides: Sequence[str] =
 
 def _check_yard(label: str, scenario: Scenario) -> None:
     """Build the yard once, so every geometric problem is reported before any solve."""
-    from scenarios.yard_build import YardInputError, build_yard
+    from scenarios.spec.yard_build import YardInputError, build_yard
 
     try:
         build_yard(scenario)

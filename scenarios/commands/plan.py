@@ -8,8 +8,8 @@ from pathlib import Path
 
 from planner.plan import PlanResult, plan
 from planner.settings import PlanSettings, PlanTask
-from scenarios.outputs import check_writable_file, prepare_out_dir, write_json
-from scenarios.schema import Scenario
+from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
+from scenarios.spec.schema import Scenario
 
 __all__ = ["add_arguments", "format_table", "run"]
 
@@ -49,7 +49,7 @@ def run(args: argparse.Namespace, task: PlanTask, settings: PlanSettings,
 
     ``scenario`` (optional) lets the figures draw the yard's stalls by kind.
     """
-    from scenarios.report_plan import write_plan_figures
+    from scenarios.plots.plan import write_plan_figures
 
     out = prepare_out_dir(args.out)
     json_path = check_writable_file(args.json) if args.json else None

@@ -15,8 +15,8 @@ from matplotlib.axes import Axes
 from shapely import ops
 from shapely.geometry import Polygon
 
-from scenarios.schema import Scenario
-from scenarios.yard_build import obstacle_kinds, yard_slot
+from scenarios.spec.schema import Scenario
+from scenarios.spec.yard_build import obstacle_kinds, yard_slot
 from vehicle.geometry import tractor_polygon, trailer_polygon
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Slot, Yard

@@ -12,8 +12,8 @@ import numpy as np
 from matplotlib import animation
 from matplotlib.figure import Figure
 
-from scenarios import convert
-from scenarios.figures import (
+from scenarios.io.outputs import write_json
+from scenarios.plots.figures import (
     TRACTOR_COLOUR,
     TRAILER_COLOUR,
     draw_bodies,
@@ -23,10 +23,10 @@ from scenarios.figures import (
     plane_axes,
     save,
 )
-from scenarios.outputs import write_json
-from scenarios.schema import Scenario
-from scenarios.yard_build import build_yard
-from scenarios.yard_figures import draw_least_clearance, draw_yard, least_clearance
+from scenarios.plots.yard_figures import draw_least_clearance, draw_yard, least_clearance
+from scenarios.spec import convert
+from scenarios.spec.schema import Scenario
+from scenarios.spec.yard_build import build_yard
 from tracker.closed_loop import TrackResult
 from tracker.metrics import point_to_polyline_distance
 from tracker.reference import SampledPath

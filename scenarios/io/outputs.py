@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from scenarios.errors import InputError
+from scenarios.spec.errors import InputError
 
 
 def prepare_out_dir(path: str | Path) -> Path:

@@ -13,8 +13,8 @@ from typing import Annotated, Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from planner.settings import PlanSettings
-from scenarios.sections import section_model
-from scenarios.yard_spec import YardSpec
+from scenarios.spec.sections import section_model
+from scenarios.spec.yard_spec import YardSpec
 from tracker.settings import TrackerSettings
 from vehicle.params import BodyOutline, VehicleParams
 

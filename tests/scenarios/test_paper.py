@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.paper import (
+from scenarios.commands import paper as paper_cmd
+from scenarios.paper.schemes import (
     CUBIC_SCHEMES,
     PaperEntry,
     PaperReport,
@@ -17,8 +18,7 @@ from planner.paper import (
     finite_difference_min_radius,
     reproduce,
 )
-from scenarios import paper_cmd
-from scenarios.errors import InputError
+from scenarios.spec.errors import InputError
 
 PRINTED = 0.005  # half a unit in the paper's last printed digit
 ENTRY_KEYS = {

@@ -13,8 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 from shapely.geometry import Polygon
 
-from scenarios.schema import Scenario
-from scenarios.yard_spec import ObstacleSpec, YardSpec
+from scenarios.spec.schema import Scenario
+from scenarios.spec.yard_spec import ObstacleSpec, YardSpec
 from vehicle.distance import BODIES, yard_signed_distances
 from vehicle.yard import BOUNDARY, Obstacle, Slot, Yard, YardError, box_polygon, dock_yard
 
@@ -128,7 +128,7 @@ def _key_of(name: str, spec: YardSpec) -> str:
 
 def _check_start(scenario: Scenario, yard: Yard, spec: YardSpec) -> None:
     """The start pose's bodies keep the clearance from every obstacle, inside the boundary."""
-    from scenarios.convert import start_state
+    from scenarios.spec.convert import start_state
 
     dist = yard_signed_distances(start_state(scenario)[None, :], scenario.vehicle_params(),
                                  yard)[:, :, 0]

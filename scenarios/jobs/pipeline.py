@@ -14,15 +14,15 @@ from typing import Any
 import numpy as np
 
 from planner.plan import PlanResult, plan
-from scenarios.convert import (
+from scenarios.spec.convert import (
     plan_settings,
     plan_task,
     plant,
     tracker_settings,
 )
-from scenarios.loader import load
-from scenarios.schema import Scenario
-from scenarios.yard_build import build_yard, yard_slot
+from scenarios.spec.loader import load
+from scenarios.spec.schema import Scenario
+from scenarios.spec.yard_build import build_yard, yard_slot
 from tracker.closed_loop import TrackResult, run
 from tracker.legs import Leg
 from tracker.nmpc import NmpcTracker
@@ -165,7 +165,7 @@ def run_scenario(scenario: Scenario) -> CaseOutcome:
 
 def run_case(source: str, overrides: tuple[str, ...]) -> dict[str, Any]:
     """A study case: load, plan, track; a JSON-ready record (what results.jsonl holds)."""
-    from scenarios.report import tracking_summary
+    from scenarios.plots.report import tracking_summary
 
     t0 = time.perf_counter()
     outcome = run_scenario(load(source, overrides))

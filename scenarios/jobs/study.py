@@ -23,8 +23,8 @@ from typing import Any
 
 import yaml
 
-from scenarios.errors import InputError
-from scenarios.loader import load, parse_value
+from scenarios.spec.errors import InputError
+from scenarios.spec.loader import load, parse_value
 
 CaseFunction = Callable[[str, tuple[str, ...]], dict[str, Any]]
 RESULTS = "results.jsonl"

@@ -1,0 +1,1 @@
+"""Output files without plotting: checked directories, atomic JSON."""

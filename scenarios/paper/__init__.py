@@ -1,0 +1,1 @@
+"""The paper's curve schemes re-evaluated beside its printed numbers."""

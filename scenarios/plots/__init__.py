@@ -1,0 +1,1 @@
+"""Figures: the house style, yards, plans, tracking reports and GIFs, the paper, studies."""
