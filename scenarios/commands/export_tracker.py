@@ -13,6 +13,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+from scenarios.commands.arguments import add_scenario_arguments
 from scenarios.io.outputs import prepare_out_dir
 from scenarios.jobs.pipeline import plan_scenario, sampled_path, slot_of
 from scenarios.spec.convert import plant, tracker_settings
@@ -23,7 +24,8 @@ __all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--out DIR`` and ``--seconds S`` (the cli adds the scenario options)."""
+    """Add the scenario, ``--set``, ``--out DIR`` and ``--seconds S``."""
+    add_scenario_arguments(parser)
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="directory for the C package")
     parser.add_argument("--seconds", type=float, default=None, metavar="S",

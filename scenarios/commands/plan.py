@@ -8,14 +8,18 @@ from pathlib import Path
 
 from planner.plan import PlanResult, plan
 from planner.settings import PlanSettings, PlanTask
+from scenarios.commands.arguments import add_scenario_arguments
 from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
+from scenarios.spec.convert import plan_settings, plan_task
+from scenarios.spec.loader import load
 from scenarios.spec.schema import Scenario
 
-__all__ = ["add_arguments", "format_table", "run"]
+__all__ = ["add_arguments", "format_table", "plan_and_report", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--json PATH`` and ``--out DIR`` (the lead's cli adds the scenario options)."""
+    """Add the scenario, ``--set``, ``--json PATH`` and ``--out DIR``."""
+    add_scenario_arguments(parser)
     parser.add_argument("--json", type=Path, default=None, metavar="PATH",
                         help="write the plan summary as JSON to PATH")
     parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
@@ -43,9 +47,15 @@ def format_table(result: PlanResult) -> str:
     return f"{head}\n{row}"
 
 
-def run(args: argparse.Namespace, task: PlanTask, settings: PlanSettings,
-        scenario: Scenario | None = None) -> int:
-    """Plan ``task`` with ``settings``; exit code 0 on a verified plan, 1 otherwise.
+def run(args: argparse.Namespace) -> int:
+    """Plan the scenario's task with its settings; exit code 0 on a verified plan, 1 otherwise."""
+    scenario = load(args.scenario, args.overrides)
+    return plan_and_report(args, plan_task(scenario), plan_settings(scenario), scenario)
+
+
+def plan_and_report(args: argparse.Namespace, task: PlanTask, settings: PlanSettings,
+                    scenario: Scenario | None = None) -> int:
+    """Plan ``task`` with ``settings``, print the table, write figures and ``--json``.
 
     ``scenario`` (optional) lets the figures draw the yard's stalls by kind.
     """
