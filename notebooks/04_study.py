@@ -37,10 +37,11 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
+from scenarios.io import study_table as study_report
 from scenarios.jobs import study
 from scenarios.jobs.pipeline import run_case
-from scenarios.plots import study as study_report
 from scenarios.plots.figures import new_figure, show
+from scenarios.plots.study import plot_against
 
 FAST = bool(os.environ.get("CI"))
 
@@ -113,7 +114,7 @@ else:
 
 # %%
 for key in keys:
-    display(Image(filename=str(study_report.plot_against(scratch, table, key))))
+    display(Image(filename=str(plot_against(scratch, table, key))))
 
 # %% [markdown]
 # ## Where the time goes

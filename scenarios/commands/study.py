@@ -37,8 +37,9 @@ def run(args: argparse.Namespace) -> int:
     int
         0 when the study ran to the end, 1 when it was interrupted.
     """
+    from scenarios.io import study_table
     from scenarios.jobs import pipeline, study
-    from scenarios.plots import study as study_report
+    from scenarios.plots.study import plot_against
 
     if not args.vary:
         raise InputError("semipark study: give at least one --vary KEY=SPEC, "
@@ -56,12 +57,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"semipark: {exc}", file=sys.stderr)
         return 1
     keys = [v.key for v in variations]
-    table = study_report.rows(records, keys)
-    study_report.write_csv(out / "summary.csv", table)
-    text = study_report.markdown(table, keys)
+    table = study_table.rows(records, keys)
+    study_table.write_csv(out / "summary.csv", table)
+    text = study_table.markdown(table, keys)
     (out / "summary.md").write_text(text, encoding="utf-8")
     for key in keys:
-        study_report.plot_against(out, table, key)
+        plot_against(out, table, key)
     print(text, end="")
     print(f"wrote {out / study.RESULTS}, {out / 'summary.csv'}, {out / 'summary.md'} and plots")
     return 0
