@@ -7,16 +7,20 @@ on top of the start) are checked in :func:`check_consistency` after the fields t
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import typing
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from planner.settings import PlanSettings
+from planner.settings import PlanSettings, PlanTask
 from scenarios.spec.sections import section_model
 from scenarios.spec.yard_spec import YardSpec
 from tracker.settings import TrackerSettings
-from vehicle.params import BodyOutline, VehicleParams
+from vehicle.params import VehicleParams
+from vehicle.simulate import Mismatch, Noise
+from vehicle.yard import Slot
 
 
 class _Section(BaseModel):
@@ -24,46 +28,42 @@ class _Section(BaseModel):
                               use_attribute_docstrings=True)
 
 
-class BodySpec(_Section):
-    length_m: float = Field(gt=0)
-    """Overall length, bumper to bumper."""
-    width_m: float = Field(gt=0)
-    """Overall width."""
-    rear_overhang_m: float = Field(ge=0)
-    """Reference axle (tractor: rear axle; trailer: its axle) back to the rear edge."""
+# Sections for the dataclasses the scenario configures are generated from them (names, types,
+# defaults); the bounds add per-key range messages ahead of the dataclasses' own checks, and a
+# test proves each bound is one the dataclass enforces too.
+_BODY_BOUNDS: dict[str, dict[str, float]] = {
+    "length_m": {"gt": 0}, "width_m": {"gt": 0}, "rear_overhang_m": {"ge": 0}}
+VEHICLE_BOUNDS: dict[str, dict[str, float]] = {
+    "tractor_wheelbase_m": {"gt": 0}, "trailer_wheelbase_m": {"gt": 0},
+    "max_steer_deg": {"gt": 0, "lt": 90}, "max_steer_rate_deg_s": {"gt": 0},
+    "max_hitch_deg": {"gt": 0, "lt": 90}, "forward_speed_kmh": {"gt": 0},
+    "reverse_speed_kmh": {"gt": 0}, "max_accel_mps2": {"gt": 0},
+    **{f"{body}.{key}": bound for body in ("tractor", "trailer")
+       for key, bound in _BODY_BOUNDS.items()},
+}
+SLOT_BOUNDS: dict[str, dict[str, float]] = {"width_m": {"gt": 0}, "depth_m": {"gt": 0}}
+MISMATCH_BOUNDS: dict[str, dict[str, float]] = {
+    "tractor_wheelbase_scale": {"gt": 0}, "coupling_offset_scale": {"gt": 0},
+    "trailer_wheelbase_scale": {"gt": 0}}
+NOISE_BOUNDS: dict[str, dict[str, float]] = {
+    "position_m": {"ge": 0}, "heading_deg": {"ge": 0}, "steer_deg": {"ge": 0}}
+
+# The vehicle's cross-field rules (overhang within the body, |a| < L1) are reported by
+# check_consistency with the other key's value, so its dataclass checks run there.
+_VehicleSection: Any = section_model(VehicleParams, bounds=VEHICLE_BOUNDS, check=False,
+                                     name="VehicleSection")
+_SlotSection: Any = section_model(Slot, bounds=SLOT_BOUNDS, required=True, name="SlotSection")
+_MismatchSection: Any = section_model(Mismatch, bounds=MISMATCH_BOUNDS, name="MismatchSection")
+_NoiseSection: Any = section_model(Noise, bounds=NOISE_BOUNDS, name="NoiseSection")
 
 
-_DEFAULT = VehicleParams()
-
-
-class VehicleSpec(_Section):
-    tractor_wheelbase_m: float = Field(_DEFAULT.tractor_wheelbase_m, gt=0)
-    """L0, front axle to rear axle of the tractor."""
-    coupling_offset_m: float = _DEFAULT.coupling_offset_m
-    """a, fifth wheel ahead of the tractor rear axle (negative: behind)."""
-    trailer_wheelbase_m: float = Field(_DEFAULT.trailer_wheelbase_m, gt=0)
-    """L1, kingpin to trailer axle."""
-    max_steer_deg: float = Field(_DEFAULT.max_steer_deg, gt=0, lt=90)
-    """Steering limit |δ|."""
-    max_steer_rate_deg_s: float = Field(_DEFAULT.max_steer_rate_deg_s, gt=0)
-    """Steering-rate limit |δ̇|."""
-    max_hitch_deg: float = Field(_DEFAULT.max_hitch_deg, gt=0, lt=90)
-    """Hitch-angle limit |θ0 − θ1|."""
-    forward_speed_kmh: float = Field(_DEFAULT.forward_speed_kmh, gt=0)
-    """Speed on the forward leg."""
-    reverse_speed_kmh: float = Field(_DEFAULT.reverse_speed_kmh, gt=0)
-    """Speed reversing into the slot."""
-    max_accel_mps2: float = Field(_DEFAULT.max_accel_mps2, gt=0)
-    """Acceleration and braking limit."""
-    tractor: BodySpec = BodySpec(**vars(_DEFAULT.tractor))
-    """Tractor outline, from its rear axle."""
-    trailer: BodySpec = BodySpec(**vars(_DEFAULT.trailer))
-    """Trailer outline, from its axle."""
+class VehicleSpec(_VehicleSection):
+    """The truck: the fields of :class:`vehicle.params.VehicleParams`, outlines nested."""
 
     def to_params(self) -> VehicleParams:
-        values: dict[str, Any] = self.model_dump(exclude={"tractor", "trailer"})
-        return VehicleParams(**values, tractor=BodyOutline(**self.tractor.model_dump()),
-                             trailer=BodyOutline(**self.trailer.model_dump()))
+        """The :class:`~vehicle.params.VehicleParams` these values describe."""
+        params: VehicleParams = self.to_settings()
+        return params
 
 
 class StartSpec(_Section):
@@ -90,23 +90,17 @@ class GoalSpec(_Section):
     """Allowed end-heading error of the planned path."""
 
 
-class SlotSpec(_Section):
-    x_m: float
-    """Entrance centre, x."""
-    y_m: float
-    """Entrance centre, y."""
-    heading_deg: float
-    """Direction pointing out of the slot."""
-    width_m: float = Field(gt=0)
-    """Wall to wall."""
-    depth_m: float = Field(gt=0)
-    """Entrance to back wall."""
+class SlotSpec(_SlotSection):
+    """The parking slot: every field of :class:`vehicle.yard.Slot`, all required."""
 
 
-# The planner's and tracker's sections mirror their settings dataclasses (one source of truth
-# for names, types and defaults); R_min belongs to the task, so the planner section adds it.
+# The planner's and tracker's sections mirror their settings dataclasses; R_min belongs to the
+# task, so the planner section adds it with the task's default.
+_TASK_MIN_RADIUS_M: float = next(typing.cast(float, f.default)
+                                 for f in dataclasses.fields(PlanTask) if f.name == "min_radius_m")
 _PlannerSection: Any = section_model(
-    PlanSettings, extra_fields={"min_radius_m": (Annotated[float, Field(gt=0)], 15.0)},
+    PlanSettings,
+    extra_fields={"min_radius_m": (Annotated[float, Field(gt=0)], _TASK_MIN_RADIUS_M)},
     name="PlannerSection")
 _TrackerSection: Any = section_model(TrackerSettings, name="TrackerSection")
 
@@ -119,22 +113,12 @@ class TrackerSpec(_TrackerSection):
     """Tracker settings: the fields of :class:`tracker.settings.TrackerSettings`."""
 
 
-class MismatchSpec(_Section):
-    tractor_wheelbase_scale: float = Field(1.0, gt=0)
-    """True L0 over the model's."""
-    coupling_offset_scale: float = Field(1.0, gt=0)
-    """True a over the model's."""
-    trailer_wheelbase_scale: float = Field(1.0, gt=0)
-    """True L1 over the model's."""
+class MismatchSpec(_MismatchSection):
+    """True vehicle versus the model: the fields of :class:`vehicle.simulate.Mismatch`."""
 
 
-class NoiseSpec(_Section):
-    position_m: float = Field(0.0, ge=0)
-    """Standard deviation on x, y."""
-    heading_deg: float = Field(0.0, ge=0)
-    """Standard deviation on both headings."""
-    steer_deg: float = Field(0.0, ge=0)
-    """Standard deviation on the steering angle."""
+class NoiseSpec(_NoiseSection):
+    """Measurement noise: the fields of :class:`vehicle.simulate.Noise`."""
 
 
 class PlantSpec(_Section):

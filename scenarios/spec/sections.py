@@ -1,4 +1,4 @@
-"""Scenario sections generated from the planner's and tracker's own settings dataclasses.
+"""Scenario sections generated from the dataclasses they configure.
 
 The dataclasses are the single source of truth for names, types and defaults; this module
 derives a strict pydantic model from each (unknown keys, wrong types and NaN are rejected
@@ -12,9 +12,9 @@ import dataclasses
 import re
 import typing
 from collections.abc import Mapping
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 from pydantic_core import PydanticCustomError
 
 _CONFIG = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
@@ -63,7 +63,8 @@ class SettingsSection(BaseModel):
 
 def section_model(cls: type, default: Any = None, *, exclude: tuple[str, ...] = (),
                   extra_fields: Mapping[str, tuple[Any, Any]] | None = None,
-                  name: str | None = None) -> type[SettingsSection]:
+                  name: str | None = None, bounds: Mapping[str, Mapping[str, float]] | None = None,
+                  required: bool = False, check: bool = True) -> type[SettingsSection]:
     """A strict pydantic model mirroring dataclass ``cls`` with defaults from ``default``.
 
     Parameters
@@ -77,27 +78,50 @@ def section_model(cls: type, default: Any = None, *, exclude: tuple[str, ...] = 
         Dataclass fields not exposed in the YAML section.
     extra_fields
         Additional YAML keys ``name: (type, default)`` that are not part of ``cls``.
+    name
+        The model's name (nested sections are named ``{name}_{field}``).
+    bounds
+        Range constraints by (dotted, for nested dataclasses) field name, as keyword arguments
+        of :func:`pydantic.Field` (``{"max_steer_deg": {"gt": 0, "lt": 90}}``): checked per
+        field before the dataclass's own checks, so an out-of-range value is reported with
+        its bound. Every name must be a field of ``cls``.
+    required
+        Every field must be given in the YAML (``default`` is then not used).
+    check
+        Run the dataclass's own checks as part of validation (off where cross-field rules
+        are reported by the scenario's consistency check instead).
     """
-    default = cls() if default is None else default
+    default = cls() if default is None and not required else default
     hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    bounds = dict(bounds or {})
+    unknown = sorted({key.split(".")[0] for key in bounds} - set(names))
+    if unknown:
+        raise TypeError(f"bounds for {cls.__name__} name no field of it: {unknown}")
     fields: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         if f.name in exclude:
             continue
-        value = getattr(default, f.name)
+        value: Any = ... if required else getattr(default, f.name)
         kind = hints[f.name]
         if dataclasses.is_dataclass(kind):
+            prefix = f"{f.name}."
             sub = section_model(typing.cast(type, kind), value,
-                                name=f"{name or cls.__name__}_{f.name}")
-            fields[f.name] = (sub, sub.model_validate(_plain(value)))
+                                name=f"{name or cls.__name__}_{f.name}", check=check,
+                                bounds={k[len(prefix):]: v for k, v in bounds.items()
+                                        if k.startswith(prefix)})
+            fields[f.name] = (sub, ... if required else sub.model_validate(_plain(value)))
         elif typing.get_origin(kind) is Mapping or kind is Mapping:
             fields[f.name] = (dict[str, Any], dict(value))
+        elif f.name in bounds:
+            constraint = Field(**typing.cast(dict[str, Any], bounds[f.name]))
+            fields[f.name] = (Annotated[kind, constraint], value)
         else:
             fields[f.name] = (kind, value)
     for key, spec in (extra_fields or {}).items():
         fields[key] = spec
     defaults = {k: _plain(v[1]) if not isinstance(v[1], BaseModel) else v[1].model_dump()
-                for k, v in fields.items()}
+                for k, v in fields.items() if v[1] is not ...}
     skip = set(exclude) | set(extra_fields or {})
 
     def merge_defaults(data: Any) -> Any:
@@ -118,8 +142,9 @@ def section_model(cls: type, default: Any = None, *, exclude: tuple[str, ...] = 
 
     validators: dict[str, Any] = {
         "merge_defaults": model_validator(mode="before")(merge_defaults),
-        "run_dataclass_checks": model_validator(mode="after")(run_dataclass_checks),
     }
+    if check:
+        validators["run_dataclass_checks"] = model_validator(mode="after")(run_dataclass_checks)
     model = create_model(name or f"{cls.__name__}Section", __base__=SettingsSection,
                          __validators__=validators, **fields)
     model._dataclass = cls
