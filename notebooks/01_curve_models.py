@@ -23,11 +23,11 @@
 # * **B-spline**: an interpolating cubic through five data points (§3.3),
 # * **hybrid**: cubic–quadratic–cubic, tangent-continuous joints (§3.4).
 #
-# This notebook re-evaluates every printed scheme *exactly* (`scenarios.paper.schemes.reproduce()`,
+# This notebook re-evaluates every printed scheme *exactly* (`scenarios.paper.reproduce()`,
 # the same code as `semipark paper`): lengths by adaptive quadrature, and minimum radii as
 # **certified** lower bounds over the whole curve, not sampled. Then it puts them beside the
 # **Dubins bound** (no path with R ≥ 15 m can be shorter) and beside the paths that semipark's
-# planner optimises for each model (`scenarios.jobs.pipeline.plan_scenario`, what `semipark track`
+# planner optimises for each model (`scenarios.plan_scenario`, what `semipark track`
 # plans).
 #
 # Everything runs top to bottom without interaction, in well under a minute (the G2 hybrid
@@ -38,12 +38,20 @@
 import numpy as np
 from IPython.display import Markdown, display
 
-from planner import metrics
-from planner.dubins import dubins_shortest
-from scenarios import load
-from scenarios.jobs.pipeline import plan_scenario
-from scenarios.paper.schemes import GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M, START, reproduce
-from scenarios.plots.figures import draw_limit, draw_slot, new_figure, plane_axes, show
+from planner import dubins_shortest, metrics
+from scenarios import (
+    draw_limit,
+    draw_slot,
+    load,
+    new_figure,
+    paper,
+    plan_scenario,
+    plane_axes,
+    show,
+)
+
+START, GOAL, GOAL_HEADING_DEG, MIN_RADIUS_M = (paper.START, paper.GOAL, paper.GOAL_HEADING_DEG,
+                                               paper.MIN_RADIUS_M)
 
 
 def meets_task(entry, tolerance_deg=5.0):
@@ -70,13 +78,13 @@ def table(header, rows):
 # %% [markdown]
 # ## The paper's schemes, re-evaluated
 #
-# `reproduce()` returns one `PaperEntry` per scheme: our exact length and certified minimum
+# `paper.reproduce()` returns one `PaperEntry` per scheme: our exact length and certified minimum
 # radius, the paper's printed values where it printed them, and a note wherever the two
 # disagree (and why). Deterministic, a fraction of a second. A scheme *meets the task* when
 # its certified radius is at least 15 m, it leaves along 0° and arrives within 5° of 90°.
 
 # %%
-report = reproduce()
+report = paper.reproduce()
 for family, entries in report.tables().items():
     display(Markdown(f"### {family}\n\n{report.notes[family]}"))
     display(table(
@@ -189,7 +197,7 @@ show(fig)
 #
 # The same task planned by semipark for each model and continuity, through the scenario
 # `paper-perpendicular` (the paper's Table 1, end heading 90° ± 5°) and
-# `scenarios.jobs.pipeline.plan_scenario`, exactly as `semipark track` plans:
+# `scenarios.plan_scenario`, exactly as `semipark track` plans:
 #
 # * `g1`: tangent-continuous, like the paper;
 # * `g2`: curvature-continuous with a bounded curvature rate (a truck steers at a finite rate).

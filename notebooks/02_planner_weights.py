@@ -25,8 +25,8 @@
 # truck can steer).
 #
 # Each run goes through `scenarios.load` with dotted overrides and
-# `scenarios.jobs.pipeline.plan_scenario`, exactly what `semipark plan --set ...` does, and shows
-# the path, its curvature and heading profiles (`scenarios.plots.report.figure_path_profiles`), the
+# `scenarios.plan_scenario`, exactly what `semipark plan --set ...` does, and shows
+# the path, its curvature and heading profiles (`scenarios.figure_path_profiles`), the
 # length beside the Dubins lower bound and the certified radius.
 #
 # **In Jupyter** the controls below plan only when you press *Run*: moving a slider never
@@ -40,13 +40,18 @@ import os
 import numpy as np
 from IPython.display import Markdown, clear_output, display
 
-from planner import metrics
-from planner.dubins import dubins_lower_bound
-from scenarios import load
-from scenarios.jobs.pipeline import plan_scenario, sampled_path
-from scenarios.plots.figures import draw_slot, new_figure, plane_axes, show
-from scenarios.plots.report import figure_path_profiles
-from scenarios.spec.convert import plan_task
+from planner import dubins_lower_bound, metrics
+from scenarios import (
+    draw_slot,
+    figure_path_profiles,
+    load,
+    new_figure,
+    plan_scenario,
+    plan_task,
+    plane_axes,
+    sampled_path,
+    show,
+)
 
 FAST = bool(os.environ.get("CI"))
 try:

@@ -24,10 +24,11 @@
 # * `R_t`: weights on the last input of the horizon.
 #
 # Everything here goes through the same functions as `semipark track`: a scenario with
-# dotted overrides (`scenarios.load`), the planned path (`scenarios.jobs.pipeline.plan_scenario`,
-# `sampled_path`), the closed loop on the plant (`scenarios.jobs.pipeline.track`) and the report
-# figures (`scenarios.plots.report`). Change the cell **Settings** below and run the notebook
-# again. With `CI` set, the sweep is small and uses the fast RTI solver.
+# dotted overrides (`scenarios.load`), the planned path (`scenarios.plan_scenario`,
+# `sampled_path`), the closed loop on the plant (`scenarios.track`) and the report
+# figures (`scenarios.figure_scene` and the other `figure_*`). Change the cell **Settings**
+# below and run the notebook again. With `CI` set, the sweep is small and uses the fast RTI
+# solver.
 
 # %%
 import os
@@ -36,16 +37,18 @@ from dataclasses import fields
 import numpy as np
 from IPython.display import Markdown, display
 
-from scenarios import load
-from scenarios.jobs.pipeline import plan_scenario, sampled_path, track
-from scenarios.plots.figures import new_figure, show
-from scenarios.plots.report import (
+from scenarios import (
     figure_errors,
     figure_scene,
     figure_time_series,
-    tracking_summary,
+    load,
+    new_figure,
+    plan_scenario,
+    sampled_path,
+    show,
+    track,
+    tracker_settings,
 )
-from scenarios.spec.convert import tracker_settings
 
 FAST = bool(os.environ.get("CI"))
 
@@ -126,9 +129,9 @@ print(plan.reason)
 # %%
 result = track(scenario, path)
 print(f"{result.status}: {result.reason}")
-summary = tracking_summary(result)
 display(table(["metric", "value"],
-              [[k, v] for k, v in summary.items() if k not in ("reason", "checks")]))
+              [["duration_s", float(result.t[-1])], ["steps", len(result.inputs)]]
+              + [[f.name, getattr(result.metrics, f.name)] for f in fields(result.metrics)]))
 
 # %% [markdown]
 # The scene: slot, planned path (dashed), the tractor's and trailer's driven paths, the

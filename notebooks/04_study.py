@@ -21,7 +21,7 @@
 #         --vary tracker.horizon=20,30 --out out/study
 #
 # This notebook reads such a file and plots it with the same functions the command uses
-# (`scenarios.jobs.study.read_results`, `scenarios.plots.study.rows`, `markdown`,
+# (`scenarios.read_results`, `scenarios.study_rows`, `study_markdown`,
 # `plot_against`), plus a few views of its own.
 #
 # Set `RESULTS` to a study folder or its `results.jsonl` (or the environment variable
@@ -37,11 +37,19 @@ from pathlib import Path
 
 from IPython.display import Image, Markdown, display
 
-from scenarios.io import study_table as study_report
-from scenarios.jobs import study
-from scenarios.jobs.pipeline import run_case
-from scenarios.plots.figures import new_figure, show
-from scenarios.plots.study import plot_against
+from scenarios import (
+    STUDY_RESULTS,
+    build_cases,
+    new_figure,
+    parse_vary,
+    plot_against,
+    read_results,
+    run_case,
+    run_study,
+    show,
+    study_markdown,
+    study_rows,
+)
 
 FAST = bool(os.environ.get("CI"))
 
@@ -68,19 +76,19 @@ DEMO_WORKERS = 1 if FAST else 2
 scratch = Path(tempfile.mkdtemp(prefix="semipark-study-"))  # plots go here, never elsewhere
 if RESULTS:
     path = Path(RESULTS)
-    path = path / study.RESULTS if path.is_dir() else path
+    path = path / STUDY_RESULTS if path.is_dir() else path
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such results file; run `semipark study ... "
                                 f"--out DIR` first, or leave RESULTS unset for a demo")
 else:
-    variations = [study.parse_vary(spec) for spec in DEMO_VARY]
-    cases = study.build_cases(DEMO_SCENARIO, DEMO_BASE, variations)
+    variations = [parse_vary(spec) for spec in DEMO_VARY]
+    cases = build_cases(DEMO_SCENARIO, DEMO_BASE, variations)
     print(f"no RESULTS given: running a demonstration study of {len(cases)} case(s) "
           f"into {scratch}")
-    study.run_study(DEMO_SCENARIO, cases, scratch, run_case, workers=DEMO_WORKERS)
-    path = scratch / study.RESULTS
+    run_study(DEMO_SCENARIO, cases, scratch, run_case, workers=DEMO_WORKERS)
+    path = scratch / STUDY_RESULTS
 
-records = sorted(study.read_results(path).values(), key=lambda r: r["index"])
+records = sorted(read_results(path).values(), key=lambda r: r["index"])
 keys = list(dict.fromkeys(k for r in records for k in r["varied"]))
 print(f"{path}: {len(records)} case(s), varied: {', '.join(keys) or 'nothing'}")
 
@@ -91,8 +99,8 @@ print(f"{path}: {len(records)} case(s), varied: {', '.join(keys) or 'nothing'}")
 # `summary.md` holds). Lengths in m, errors in m and degrees, step times in ms.
 
 # %%
-table = study_report.rows(records, keys)
-display(Markdown(study_report.markdown(table, keys)))
+table = study_rows(records, keys)
+display(Markdown(study_markdown(table, keys)))
 
 # %% [markdown]
 # Cases that did not park, and why (each record keeps the reason):

@@ -84,3 +84,42 @@ def test_runner_locates_a_cell_in_the_py_file():
     text = "# %%\nx = 1\n\n# %%\ny = 1 / 0\n"
     assert _runner()._first_line(text, "y = 1 / 0") == 5
     assert _runner()._first_line(text, "") is None
+
+
+OWN_PACKAGES = ("planner", "tracker", "vehicle", "scenarios")
+
+
+def _own_imports(path: Path) -> list[tuple[str, str]]:
+    """(module, name) for every import of one of the project's packages in a notebook."""
+    import ast
+
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            if node.module.split(".")[0] in OWN_PACKAGES:
+                found += [(node.module, alias.name) for alias in node.names]
+        elif isinstance(node, ast.Import):
+            found += [(alias.name, "") for alias in node.names
+                      if alias.name.split(".")[0] in OWN_PACKAGES]
+    return found
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_imports_only_the_packages_exported_names(path):
+    import importlib
+
+    imports = _own_imports(path)
+    assert imports, "the notebook uses the project's packages"
+    for module, name in imports:
+        assert module in OWN_PACKAGES, f"{path.name}: imports {module} (not a package root)"
+        if name:
+            exported = importlib.import_module(module).__all__
+            assert name in exported, f"{path.name}: {module}.{name} is not in {module}.__all__"
+
+
+def test_the_import_check_catches_a_reach_in(tmp_path):
+    sample = tmp_path / "nb.py"
+    sample.write_text("from scenarios.jobs.pipeline import track\nfrom planner import plan\n"
+                      "import tracker.nmpc\n")
+    assert _own_imports(sample) == [("scenarios.jobs.pipeline", "track"), ("planner", "plan"),
+                                    ("tracker.nmpc", "")]

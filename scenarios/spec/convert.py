@@ -54,6 +54,7 @@ def plan_settings(scenario: Scenario) -> PlanSettings:
 
 
 def tracker_settings(scenario: Scenario) -> TrackerSettings:
+    """The tracker's settings from the scenario's tracker section."""
     settings: TrackerSettings = scenario.tracker.to_settings()
     return settings
 

@@ -131,6 +131,12 @@ class PlantSpec(_Section):
 
 
 class Scenario(_Section):
+    """One scenario file: the vehicle, start, goal, slot, settings, plant and yard.
+
+    Load one with :func:`scenarios.load` (validated, with the file and dotted key named in
+    every error); :meth:`vehicle_params` gives the truck as :class:`vehicle.VehicleParams`.
+    """
+
     name: str = Field(min_length=1)
     """Short identifier."""
     description: str = ""
@@ -154,6 +160,7 @@ class Scenario(_Section):
     """Obstacles, the apron or boundary, stalls; none: the open plane."""
 
     def vehicle_params(self) -> VehicleParams:
+        """The vehicle section as :class:`~vehicle.params.VehicleParams`."""
         return self.vehicle.to_params()
 
 
