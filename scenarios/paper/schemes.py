@@ -1,8 +1,8 @@
 """The paper's curve schemes, re-evaluated exactly, beside the numbers the paper prints.
 
 Source: "Path planning for automatic parking of tractor-trailer vehicles based on Bezier and
-B-spline curve models" (the project's shared/paper folder). Task: from ``(-10, 10)`` (start
-heading 0–30°) to ``(0, 50)`` at 90° ± 5°, turning radius ≥ 15 m.
+B-spline curve models". Task: from ``(-10, 10)`` (start heading 0–30°) to ``(0, 50)`` at
+90° ± 5°, turning radius ≥ 15 m.
 
 What is re-evaluated, and how
 -----------------------------

@@ -7,14 +7,12 @@ on top of the start) are checked in :func:`check_consistency` after the fields t
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import typing
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from planner.settings import PlanSettings, PlanTask
+from planner.settings import PlanSettings
 from scenarios.spec.sections import section_model
 from scenarios.spec.yard_spec import YardSpec
 from tracker.settings import TrackerSettings
@@ -94,13 +92,10 @@ class SlotSpec(_SlotSection):
     """The parking slot: every field of :class:`vehicle.yard.Slot`, all required."""
 
 
-# The planner's and tracker's sections mirror their settings dataclasses; R_min belongs to the
-# task, so the planner section adds it with the task's default.
-_TASK_MIN_RADIUS_M: float = next(typing.cast(float, f.default)
-                                 for f in dataclasses.fields(PlanTask) if f.name == "min_radius_m")
+# The planner's and tracker's sections mirror their settings dataclasses (one source of truth
+# for names, types and defaults); R_min belongs to the task, so the planner section adds it.
 _PlannerSection: Any = section_model(
-    PlanSettings,
-    extra_fields={"min_radius_m": (Annotated[float, Field(gt=0)], _TASK_MIN_RADIUS_M)},
+    PlanSettings, extra_fields={"min_radius_m": (Annotated[float, Field(gt=0)], 15.0)},
     name="PlannerSection")
 _TrackerSection: Any = section_model(TrackerSettings, name="TrackerSection")
 

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 from pydantic import BaseModel
 
-from planner.settings import PlanSettings
+from planner.settings import PlanSettings, PlanTask
 from scenarios import InputError, load
 from scenarios.spec import schema
 from scenarios.spec.sections import section_model
@@ -22,7 +22,8 @@ SECTIONS = [
     (schema.VehicleSpec, VehicleParams(), ()),
     (schema.MismatchSpec, Mismatch(), ()),
     (schema.NoiseSpec, Noise(), ()),
-    (schema.PlannerSpec, PlanSettings(), ("min_radius_m",)),
+    # the planner section adds the task's keys (R_min and the like), fields of PlanTask
+    (schema.PlannerSpec, PlanSettings(), tuple(f.name for f in dataclasses.fields(PlanTask))),
     (schema.TrackerSpec, TrackerSettings(), ()),
 ]
 
@@ -46,9 +47,12 @@ def _pairs(model: BaseModel, instance: Any, skip: tuple[str, ...] = (),
                          ids=lambda v: getattr(v, "__name__", ""))
 def test_every_schema_field_is_a_dataclass_field_with_its_default(spec, instance, extra):
     section = spec()
-    own = [name for name in type(section).model_fields if name not in extra]
-    assert own == [f.name for f in dataclasses.fields(instance)]
-    pairs = _pairs(section, instance, extra)
+    keys = list(type(section).model_fields)
+    own = [f.name for f in dataclasses.fields(instance)]
+    assert [k for k in keys if k in own] == own, "every dataclass field, in its order"
+    others = [k for k in keys if k not in own]
+    assert all(k in extra for k in others), f"keys no dataclass owns: {others}"
+    pairs = _pairs(section, instance, tuple(others))
     assert len(pairs) >= len(own)
     for key, got, expected in pairs:
         if isinstance(expected, float | int | str | bool | type(None)):
@@ -63,8 +67,6 @@ def test_the_slot_section_has_the_slot_dataclass_fields_all_required():
 
 
 def test_the_planner_radius_default_is_the_task_default():
-    from planner.settings import PlanTask
-
     assert schema.PlannerSpec().min_radius_m == PlanTask.paper().min_radius_m
 
 
