@@ -47,3 +47,24 @@ def test_simulate_writes_figure_and_matches_steady_state(tmp_path, capsys):
     summary = json.loads((tmp_path / "open_loop.json").read_text())
     assert summary["turning_radius_m"] == pytest.approx(15.0)
     assert summary["final_hitch_deg"] == pytest.approx(summary["steady_state_hitch_deg"], abs=0.05)
+
+
+def test_every_subcommand_is_one_module_with_add_arguments_and_run():
+    import argparse
+    import importlib
+    import inspect
+    import pkgutil
+
+    import scenarios.commands
+    from scenarios.cli import COMMANDS, build_parser
+
+    modules = {m.name for m in pkgutil.iter_modules(scenarios.commands.__path__)}
+    assert modules - {"arguments"} == {module for _, module, _ in COMMANDS}
+    for _, module_name, _ in COMMANDS:
+        module = importlib.import_module(f"scenarios.commands.{module_name}")
+        assert list(inspect.signature(module.add_arguments).parameters) == ["parser"]
+        assert list(inspect.signature(module.run).parameters) == ["args"]
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert list(sub.choices) == [name for name, _, _ in COMMANDS]
+    assert list(sub.choices) == ["scenarios", "check", "simulate", "plan", "apron", "paper",
+                                 "track", "study", "export-tracker"]
