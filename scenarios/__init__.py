@@ -9,7 +9,7 @@ The names below are the package's public API (what the notebooks use)::
     outcome.tracking                                    # tracker.TrackResult (None: no plan)
 
 Loading and validating a scenario is light; the names that plan, track or plot are imported on
-first use (the solvers and matplotlib are not needed to check a file).
+first use (checking a file needs neither matplotlib nor the run pipeline).
 """
 
 from __future__ import annotations

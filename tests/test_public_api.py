@@ -77,12 +77,12 @@ def test_an_unknown_name_is_an_attribute_error() -> None:
         _ = scenarios.plan_cmd
 
 
-def test_loading_a_scenario_does_not_import_matplotlib() -> None:
+def test_loading_a_scenario_imports_neither_matplotlib_nor_the_pipeline() -> None:
     code = ("import sys, scenarios; scenarios.load('paper-yard'); "
-            "print('matplotlib' in sys.modules)")
+            "print([m for m in ('matplotlib', 'scenarios.jobs.pipeline') if m in sys.modules])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
-    assert out == "False"
+    assert out == "[]"
 
 
 def test_the_paper_namespace_reproduces_the_tables() -> None:
