@@ -42,7 +42,21 @@ def _value(record: dict[str, Any], section: str, key: str) -> Any:
 
 
 def rows(records: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[str, Any]]:
-    """One flat row per case: id, varied values, verdict, metrics."""
+    """One flat row per case: id, varied values, verdict, metrics.
+
+    Parameters
+    ----------
+    records
+        A study's records (:func:`scenarios.read_results` or :func:`scenarios.run_study`).
+    keys
+        The varied keys, one column each.
+
+    Returns
+    -------
+    list of dict
+        The columns of ``summary.csv``: ``case_id``, ``index``, the keys, ``status``,
+        ``parked`` and :data:`METRIC_COLUMNS` (None where a case has no value).
+    """
     table = []
     for r in records:
         row: dict[str, Any] = {"case_id": r["case_id"], "index": r["index"]}
@@ -73,7 +87,15 @@ def _cell(value: Any) -> str:
 
 
 def markdown(table: Sequence[dict[str, Any]], keys: Sequence[str]) -> str:
-    """A compact markdown table of the headline numbers."""
+    """A compact markdown table of the headline numbers (``summary.md``).
+
+    Parameters
+    ----------
+    table
+        From :func:`rows`.
+    keys
+        The varied keys, shown first.
+    """
     cols = [*keys, "status", "parked", "plan_length_m", "plan_length_ratio",
             "forward_max_cross_track_m", "final_lateral_error_m", "final_heading_error_deg",
             "max_hitch_deg", "step_time_median_ms", "time_s"]

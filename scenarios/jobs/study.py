@@ -117,7 +117,22 @@ class Case:
 
 
 def build_cases(source: str, base: Sequence[str], variations: Sequence[Variation]) -> list[Case]:
-    """All cases, each validated now so that bad keys or values fail before any solve."""
+    """All cases, each validated now so that bad keys or values fail before any solve.
+
+    Parameters
+    ----------
+    source
+        A bundled scenario name or a YAML path.
+    base
+        ``KEY=VALUE`` overrides every case shares.
+    variations
+        From :func:`parse_vary`; the cases are their cross product, in order.
+
+    Returns
+    -------
+    list of Case
+        Each with its index, a stable id from its overrides, the overrides and the varied values.
+    """
     cases = []
     keys = [v.key for v in variations]
     for index, varied in enumerate(expand(variations)):
@@ -130,7 +145,18 @@ def build_cases(source: str, base: Sequence[str], variations: Sequence[Variation
 
 
 def read_results(path: Path) -> dict[str, dict[str, Any]]:
-    """Finished cases by id; a torn last line (an interrupted write) is dropped from the file."""
+    """Finished cases by id; a torn last line (an interrupted write) is dropped from the file.
+
+    Parameters
+    ----------
+    path
+        A study's ``results.jsonl``; a missing file has no finished cases.
+
+    Returns
+    -------
+    dict
+        Each record (one JSON line) by its ``case_id``.
+    """
     if not path.exists():
         return {}
     raw = path.read_bytes()
@@ -222,7 +248,39 @@ def _run_dask(case_fn: CaseFunction, source: str, todo: Sequence[Case],
 def run_study(source: str, cases: Sequence[Case], out: Path, case_fn: CaseFunction,
               workers: int = 1, scheduler: str | None = None,
               resume: bool = False) -> list[dict[str, Any]]:
-    """Run every case not yet in ``out/results.jsonl``; return all records in case order."""
+    """Run every case not yet in ``out/results.jsonl``; return all records in case order.
+
+    Parameters
+    ----------
+    source
+        The scenario (bundled name or YAML path) the cases override.
+    cases
+        From :func:`build_cases`.
+    out
+        The study's directory; each finished case is appended to ``out/results.jsonl`` as it
+        arrives, so an interrupted study resumes where it stopped.
+    case_fn
+        ``case_fn(source, overrides) -> record`` (e.g. :func:`scenarios.run_case`); picklable,
+        it runs in the worker processes.
+    workers
+        Local worker processes (1: in this process).
+    scheduler
+        The address of a Dask scheduler to run on instead.
+    resume
+        Skip the cases already in ``results.jsonl`` (without it, an existing file is an error).
+
+    Returns
+    -------
+    list of dict
+        Every case's record (its id, index, overrides, varied values and ``case_fn``'s keys).
+
+    Raises
+    ------
+    InputError
+        ``results.jsonl`` exists and ``resume`` is not set.
+    StudyInterruptedError
+        A worker or the backend failed; the finished cases are saved.
+    """
     path = out / RESULTS
     if path.exists() and not resume:
         raise InputError(f"{path} exists: pass --resume to continue that study, or choose "

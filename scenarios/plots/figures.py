@@ -51,7 +51,19 @@ def draw_limit(ax: Axes, value: float, label: str | None = None, horizontal: boo
 
 def draw_slot(ax: Axes, x_m: float, y_m: float, heading_deg: float, width_m: float,
               depth_m: float) -> None:
-    """The slot's side walls and its centre line."""
+    """The slot's side walls and its centre line.
+
+    Parameters
+    ----------
+    ax
+        The axes to draw on.
+    x_m, y_m
+        The entrance centre.
+    heading_deg
+        The direction out of the slot.
+    width_m, depth_m
+        Wall to wall, and entrance to back wall.
+    """
     for i, wall in enumerate(slot_walls(x_m, y_m, heading_deg, width_m, depth_m)):
         xs, ys = wall.xy
         ax.plot(xs, ys, color="k", linewidth=2.5, label="slot walls" if i == 0 else None)

@@ -16,7 +16,22 @@ PLOTTED = ("plan_length_m", "forward_max_cross_track_m", "final_lateral_error_m"
 
 
 def plot_against(out: Path, table: Sequence[dict[str, Any]], key: str) -> Path:
-    """Headline metrics against one varied key (other keys' cases as separate points)."""
+    """Headline metrics against one varied key (other keys' cases as separate points).
+
+    Parameters
+    ----------
+    out
+        The directory the PNG is written to (``study_<key>.png``).
+    table
+        From :func:`scenarios.study_rows`.
+    key
+        A varied key; its values may be numbers or labels.
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     fig, axes = new_figure(2, 3, figsize=(12, 6.5))
     xs = [row[key] for row in table]
     numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
