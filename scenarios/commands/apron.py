@@ -22,12 +22,13 @@ import numpy as np
 
 from planner.plan import PlanResult, plan
 from planner.settings import Manoeuvre, PlanSettings, PlanTask
-from scenarios.convert import plan_settings, plan_task
-from scenarios.errors import InputError
-from scenarios.loader import load
-from scenarios.outputs import check_writable_file, prepare_out_dir, write_json
-from scenarios.report_plan import leg_states
-from scenarios.schema import Scenario
+from scenarios.commands.arguments import add_scenario_arguments
+from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
+from scenarios.plots.plan import leg_states
+from scenarios.spec.convert import plan_settings, plan_task
+from scenarios.spec.errors import InputError
+from scenarios.spec.loader import load
+from scenarios.spec.schema import Scenario
 from vehicle.geometry import tractor_corners, trailer_corners
 from vehicle.params import VehicleParams
 
@@ -71,7 +72,8 @@ class Probe:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--json``, ``--out``, ``--limit-m`` and ``--low-m`` (cli adds the scenario)."""
+    """Add the scenario, ``--set``, ``--json``, ``--out``, ``--limit-m`` and ``--low-m``."""
+    add_scenario_arguments(parser)
     parser.add_argument("--json", type=Path, default=None, metavar="PATH",
                         help="write the result as JSON to PATH")
     parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
@@ -200,7 +202,7 @@ def _default_low(scenario: Scenario) -> float:
 
 def run(args: argparse.Namespace) -> int:
     """Bisect the apron depth; exit 0 with a minimum, 1 when none up to the limit works."""
-    from scenarios.report_plan import write_plan_figures
+    from scenarios.plots.plan import write_plan_figures
 
     source, overrides = args.scenario, tuple(args.overrides)
     scenario = load(source, overrides)

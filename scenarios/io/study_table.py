@@ -1,4 +1,4 @@
-"""A study's tables and plots: summary.csv, summary.md and metrics against each varied key."""
+"""A study's tables: one flat row per case, summary.csv and the summary.md table."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from scenarios.figures import new_figure, save
+__all__ = ["METRIC_COLUMNS", "markdown", "rows", "write_csv"]
+
 
 METRIC_COLUMNS: tuple[tuple[str, str, str], ...] = (
     # (column, section of the record, key in it)
@@ -33,10 +34,6 @@ METRIC_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("track_time_s", "", "track_time_s"),
     ("time_s", "", "time_s"),
 )
-PLOTTED = ("plan_length_m", "forward_max_cross_track_m", "final_lateral_error_m",
-           "final_heading_error_deg", "max_hitch_deg", "step_time_median_ms")
-
-
 def _value(record: dict[str, Any], section: str, key: str) -> Any:
     holder = record.get(section) if section else record
     if not isinstance(holder, dict):
@@ -45,7 +42,21 @@ def _value(record: dict[str, Any], section: str, key: str) -> Any:
 
 
 def rows(records: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[str, Any]]:
-    """One flat row per case: id, varied values, verdict, metrics."""
+    """One flat row per case: id, varied values, verdict, metrics.
+
+    Parameters
+    ----------
+    records
+        A study's records (:func:`scenarios.read_results` or :func:`scenarios.run_study`).
+    keys
+        The varied keys, one column each.
+
+    Returns
+    -------
+    list of dict
+        The columns of ``summary.csv``: ``case_id``, ``index``, the keys, ``status``,
+        ``parked`` and :data:`METRIC_COLUMNS` (None where a case has no value).
+    """
     table = []
     for r in records:
         row: dict[str, Any] = {"case_id": r["case_id"], "index": r["index"]}
@@ -57,6 +68,7 @@ def rows(records: Sequence[dict[str, Any]], keys: Sequence[str]) -> list[dict[st
 
 
 def write_csv(path: Path, table: Sequence[dict[str, Any]]) -> Path:
+    """Write ``table`` (from :func:`rows`) as CSV, one column per key of its rows."""
     with path.open("w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(table[0]) if table else ["case_id"])
         writer.writeheader()
@@ -75,7 +87,15 @@ def _cell(value: Any) -> str:
 
 
 def markdown(table: Sequence[dict[str, Any]], keys: Sequence[str]) -> str:
-    """A compact markdown table of the headline numbers."""
+    """A compact markdown table of the headline numbers (``summary.md``).
+
+    Parameters
+    ----------
+    table
+        From :func:`rows`.
+    keys
+        The varied keys, shown first.
+    """
     cols = [*keys, "status", "parked", "plan_length_m", "plan_length_ratio",
             "forward_max_cross_track_m", "final_lateral_error_m", "final_heading_error_deg",
             "max_hitch_deg", "step_time_median_ms", "time_s"]
@@ -85,26 +105,3 @@ def markdown(table: Sequence[dict[str, Any]], keys: Sequence[str]) -> str:
     lines.append("")
     lines.append(f"{parked} of {len(table)} case(s) parked.")
     return "\n".join(lines) + "\n"
-
-
-def plot_against(out: Path, table: Sequence[dict[str, Any]], key: str) -> Path:
-    """Headline metrics against one varied key (other keys' cases as separate points)."""
-    fig, axes = new_figure(2, 3, figsize=(12, 6.5))
-    xs = [row[key] for row in table]
-    numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
-    labels = sorted({str(x) for x in xs}) if not numeric else []
-    for ax, metric in zip(axes.flat, PLOTTED, strict=True):
-        ys = [row.get(metric) for row in table]
-        pts = [(x if numeric else labels.index(str(x)), y) for x, y in zip(xs, ys, strict=True)
-               if isinstance(y, (int, float)) and math.isfinite(y)]
-        colours = ["tab:green" if row["parked"] else "tab:red" for row, y in zip(table, ys,
-                   strict=True) if isinstance(y, (int, float)) and math.isfinite(y)]
-        if pts:
-            ax.scatter([p[0] for p in pts], [p[1] for p in pts], c=colours, s=25)
-        if not numeric:
-            ax.set_xticks(range(len(labels)), labels, rotation=20)
-        ax.set_xlabel(key)
-        ax.set_ylabel(metric)
-        ax.grid(True, alpha=0.3)
-    fig.suptitle(f"study: metrics against {key} (green parked, red not)")
-    return save(fig, out / f"study_{key.replace('.', '_')}.png")

@@ -1,18 +1,10 @@
-"""``semipark paper``: re-evaluate the paper's schemes, print them beside its numbers.
-
-Prints the four tables (ours, the paper's, the difference, and a note where the paper is
-wrong), writes Figs. 4–10 into ``--out`` and the tables as JSON to ``--json``.
-"""
+"""The paper's tables as text: ours beside the paper's, the difference, and notes."""
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
+from scenarios.paper.schemes import PaperEntry, PaperReport
 
-from planner.paper import PaperEntry, PaperReport, reproduce
-from scenarios.outputs import check_writable_file, prepare_out_dir, write_json
-
-__all__ = ["add_arguments", "format_report", "run"]
+__all__ = ["format_report"]
 
 _TITLES = {
     "quadratic": "Quadratic Bezier, P0 = (-10, 10), P2 = (0, 50)  (paper §3.1)",
@@ -20,16 +12,6 @@ _TITLES = {
     "bspline": "Cubic B-spline through the data points (paper §3.3)",
     "hybrid": "Hybrid cubic–quadratic–cubic (paper §3.4, Table 3; result §4.2)",
 }
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``semipark paper``."""
-    parser.add_argument(
-        "--json", type=Path, default=None, metavar="PATH", help="write the tables as JSON to PATH"
-    )
-    parser.add_argument(
-        "--out", type=Path, default=None, metavar="DIR", help="write the figures (PNG) into DIR"
-    )
 
 
 def _num(value: float | None, width: int = 8) -> str:
@@ -74,20 +56,3 @@ def format_report(report: PaperReport) -> str:
         + ", ".join(f"{b:.2f} m from {h:g}°" for h, b in report.dubins_bounds_m.items())
     )
     return "\n".join(lines)
-
-
-def run(args: argparse.Namespace) -> int:
-    """Reproduce the tables; outputs are checked writable before any work."""
-    out_dir = prepare_out_dir(args.out) if args.out is not None else None
-    json_path = check_writable_file(args.json) if args.json is not None else None
-    report = reproduce()
-    print(format_report(report))
-    if out_dir is not None:
-        from scenarios.report_paper import write_figures  # matplotlib only when asked
-
-        paths = write_figures(report, out_dir)
-        print(f"\nfigures: {len(paths)} PNG files in {out_dir}")
-    if json_path is not None:
-        write_json(json_path, report.to_json())
-        print(f"json: {json_path}")
-    return 0
