@@ -9,8 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from scenarios.loader import load
-from scenarios.pipeline import run_scenario
+from scenarios import load, run_scenario
 from tests.tracker.conftest import start_state
 from tracker.closed_loop import run
 from tracker.estimation import TrailerLengthEstimator
