@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from scenarios.commands.arguments import add_scenario_arguments
+from scenarios.io import track_files
 from scenarios.io.outputs import check_writable_file, prepare_out_dir
 from scenarios.spec.loader import load
 
@@ -87,18 +88,18 @@ def run(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args.overrides)
     outcome = pipeline.run_scenario(scenario)
     print_track(outcome)
-    tracking = report.tracking_summary(outcome.tracking) if outcome.tracking else None
+    tracking = outcome.tracking.to_json_dict() if outcome.tracking else None
     plan_json = outcome.plan.to_json_dict()
     summary = (scenario, plan_json, tracking, outcome.status, outcome.parked)
-    written = [report.write_summary(out / "summary.json", *summary)]
+    written = [track_files.write_summary(out / "summary.json", *summary)]
     if outcome.tracking is not None and outcome.path is not None:
         params = scenario.vehicle_params()
-        written.append(report.write_trajectory(out, outcome.tracking))
+        written.append(track_files.write_trajectory(out, outcome.tracking))
         written += report.write_figures(out, scenario, params, outcome.path, outcome.tracking)
         if args.gif:
             written.append(report.write_gif(out, scenario, params, outcome.path,
                                             outcome.tracking))
     if json_path is not None:
-        written.append(report.write_summary(json_path, *summary))
+        written.append(track_files.write_summary(json_path, *summary))
     print("wrote    " + ", ".join(str(w) for w in written))
     return 0 if outcome.parked else 1

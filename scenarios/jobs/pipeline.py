@@ -165,7 +165,6 @@ def run_scenario(scenario: Scenario) -> CaseOutcome:
 
 def run_case(source: str, overrides: tuple[str, ...]) -> dict[str, Any]:
     """A study case: load, plan, track; a JSON-ready record (what results.jsonl holds)."""
-    from scenarios.plots.report import tracking_summary
 
     t0 = time.perf_counter()
     outcome = run_scenario(load(source, overrides))
@@ -174,7 +173,7 @@ def run_case(source: str, overrides: tuple[str, ...]) -> dict[str, Any]:
         "parked": outcome.parked,
         "reason": outcome.reason,
         "plan": outcome.plan.to_json_dict(),
-        "tracking": tracking_summary(outcome.tracking) if outcome.tracking else None,
+        "tracking": outcome.tracking.to_json_dict() if outcome.tracking else None,
         "plan_time_s": outcome.plan_time_s,
         "track_time_s": outcome.track_time_s,
         "time_s": time.perf_counter() - t0,

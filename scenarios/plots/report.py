@@ -1,8 +1,7 @@
-"""Outputs of a tracking run: summary.json, trajectory.csv, figures and an optional GIF."""
+"""Figures of a tracking run and its optional GIF (its JSON and CSV: scenarios.io.track_files)."""
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 from typing import Any
@@ -11,7 +10,6 @@ import numpy as np
 from matplotlib import animation
 from matplotlib.figure import Figure
 
-from scenarios.io.outputs import write_json
 from scenarios.plots.figures import (
     TRACTOR_COLOUR,
     TRAILER_COLOUR,
@@ -31,51 +29,6 @@ from tracker.metrics import point_to_polyline_distance
 from tracker.reference import SampledPath
 from vehicle.kinematics import hitch_angle, trailer_axle
 from vehicle.params import VehicleParams
-
-TRAJECTORY_COLUMNS = ("t_s", "phase", "x_m", "y_m", "tractor_heading_rad", "trailer_heading_rad",
-                      "steer_rad", "speed_mps", "steer_rate_radps", "solve_ms", "solver_status",
-                      "leg")
-
-
-def tracking_summary(result: TrackResult) -> dict[str, Any]:
-    """The tracking metrics and verdict as JSON-ready values (:meth:`TrackResult.to_json_dict`)."""
-    return result.to_json_dict()
-
-
-def write_summary(path: Path, scenario: Scenario, plan: dict[str, Any],
-                  tracking: dict[str, Any] | None, status: str, parked: bool) -> Path:
-    """``summary.json``: the plan JSON, the tracking metrics, the verdict and the scenario."""
-    return write_json(path, {
-        "status": status, "parked": parked, "plan": plan, "tracking": tracking,
-        "scenario": scenario.model_dump(mode="json"),
-    })
-
-
-def write_trajectory(out: Path, result: TrackResult) -> Path:
-    """``trajectory.csv``: one row per sample; a row's inputs act from its time to the next."""
-    path = out / "trajectory.csv"
-    n = len(result.inputs)
-    with path.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(TRAJECTORY_COLUMNS)
-        for i, t in enumerate(result.t):
-            x, y, th0, th1, delta = (float(v) for v in result.state[i])
-            if i < n:
-                v, rate = (float(c) for c in result.inputs[i])
-                tail: list[Any] = [result.phase[i], f"{v:.6f}", f"{rate:.6f}",
-                                   f"{1e3 * float(result.solve_time_s[i]):.3f}",
-                                   result.step_status[i], _leg_of(result, i)]
-            else:  # the final sample: nothing is applied after it
-                tail = [result.phase[-1] if n else "", "", "", "", "",
-                        _leg_of(result, n - 1) if n else 0]
-            writer.writerow([f"{t:.3f}", tail[0], f"{x:.6f}", f"{y:.6f}", f"{th0:.8f}",
-                             f"{th1:.8f}", f"{delta:.8f}", *tail[1:]])
-    return path
-
-
-def _leg_of(result: TrackResult, step: int) -> int:
-    """0-based leg of a step (0 when the result carries no legs)."""
-    return int(result.leg[step]) if step < result.leg.size else 0
 
 
 def figure_scene(scenario: Scenario, params: VehicleParams, path: SampledPath,

@@ -7,7 +7,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from scenarios.cli import main
-from scenarios.plots.report import TRAJECTORY_COLUMNS
+from scenarios.io.track_files import TRAJECTORY_COLUMNS
 
 
 @pytest.fixture(scope="module")

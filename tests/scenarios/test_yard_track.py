@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from scenarios.cli import main
-from scenarios.plots.report import tracking_summary
 from scenarios.plots.yard_figures import least_clearance
 from tests.tracker.conftest import start_state, straight_path
 from tracker.closed_loop import run
@@ -54,14 +53,14 @@ def test_summary_keys_with_and_without_a_yard() -> None:
     slot = Slot(0.0, 0.0, 90.0, 3.6, 6.0)
     path = straight_path(0.3, 20.0, 92.0, 12.0)
     settings = TrackerSettings(solver="rti", straighten_max_distance_m=6.0)
-    open_plane = tracking_summary(run(Reference(path, slot, params, settings), tracker,
-                                      Plant(params, start_state(path))))
+    open_plane = run(Reference(path, slot, params, settings), tracker,
+                     Plant(params, start_state(path))).to_json_dict()
     assert open_plane["min_clearance_m"] is None and open_plane["clearance_by_obstacle_m"] == {}
     assert "no_contact" not in open_plane["checks"]
     post = Obstacle("post", box_polygon(4.0, 28.5, 0.0, 0.6, 0.6))
-    yard = tracking_summary(run(Reference(path, slot, params, settings,
-                                          yard=Yard(obstacles=(post,), clearance_m=0.3)),
-                                tracker, Plant(params, start_state(path))))
+    yard = run(Reference(path, slot, params, settings,
+                         yard=Yard(obstacles=(post,), clearance_m=0.3)),
+               tracker, Plant(params, start_state(path))).to_json_dict()
     assert set(yard["clearance_by_obstacle_m"]) == {"post"}
     assert 0.0 < yard["min_clearance_m"] == yard["clearance_by_obstacle_m"]["post"]
     assert yard["checks"]["no_contact"] is True
