@@ -39,8 +39,7 @@ import numpy as np
 
 from planner import metrics
 from planner.curves import Bezier
-from planner.plan import PlanResult, plan
-from planner.problem import clear_cache
+from planner.plan import PlanResult, clear_cache, plan, planner_for
 from planner.settings import Continuity, Model, PlanSettings, PlanTask
 
 HEADINGS = (0, 10, 20, 30)
@@ -150,7 +149,7 @@ def _row(model: str, cont: str, heading: float, tol: float, res: PlanResult, med
 def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]:
     """hybrid/g2 at exact and ±5° goal headings against the smooth optimum."""
     settings = PlanSettings()  # the default: hybrid, g2
-    sigma = settings.sharpness_per_m2
+    sigma = PlanTask.paper().sharpness_per_m2
     print(f"\nhybrid g2 (default), sigma_max = {sigma:.5f} 1/m^2")
     print(f"{'hdg':>3} {'tol':>3} {'status':8} {'length':>7} {'smooth':>7} {'gap %':>6} "
           f"{'end':>6} {'cert R':>7} {'cert sig':>8} {'pieces':>6} {'iters':>5} {'t_med s':>7} "
@@ -180,7 +179,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     from dataclasses import replace
 
     from planner.dubins import dubins_lower_bound
-    from planner.plan import _ocp_solve
+    from planner.g2_plan import ocp_solve
 
     settings = PlanSettings()
     print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
@@ -196,8 +195,8 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
         t_ocp, t_plan = [], []
         for _ in range(repeats):
             t = time.perf_counter()
-            sol, _ = _ocp_solve(local, settings, bound, settings.sharpness_per_m2,
-                                bound.total_length)
+            sol, _ = ocp_solve(planner_for(settings).smooth_ocp(), local, settings, bound,
+                               bound.total_length)
             t_ocp.append(time.perf_counter() - t)
             t = time.perf_counter()
             plan(task, settings)
@@ -227,7 +226,7 @@ def envelope(n: int, seed: int = 2024) -> None:
         times.append(time.perf_counter() - t)
         statuses.append(res.status)
         good = (res.success and res.min_radius_m >= r
-                and res.max_sharpness_per_m2 <= settings.sharpness_per_m2
+                and res.max_sharpness_per_m2 <= task.sharpness_per_m2
                 and res.length_m >= res.lower_bound_length_m)
         ok += good
         if not good:

@@ -1,8 +1,15 @@
-"""Certified paths: curve families, certificates, Dubins bounds, the planning NLP/OCPs, plan()."""
+"""Certified paths: curve families, certificates, Dubins bounds, the planning NLP/OCPs, plan().
 
+Hold a :class:`Planner` to plan many tasks with one set of settings (it builds each problem
+once), or call :func:`plan` for one task (a small cache of Planners keeps its problems).
+"""
+
+from planner.curves import Curve
 from planner.legs import Leg, LegSamples
-from planner.plan import PlanError, PlanResult, plan
+from planner.plan import Planner, clear_cache, plan, plan_path
+from planner.result import PLAN_STATUSES, PlanError, PlanResult, PlanStatus
 from planner.settings import PlanSettings, PlanTask, Weights
 
-__all__ = ["Leg", "LegSamples", "PlanError", "PlanResult", "PlanSettings", "PlanTask",
-           "Weights", "plan"]
+__all__ = ["PLAN_STATUSES", "Curve", "Leg", "LegSamples", "PlanError", "PlanResult",
+           "PlanSettings", "PlanStatus", "PlanTask", "Planner", "Weights", "clear_cache",
+           "plan", "plan_path"]

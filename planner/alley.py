@@ -50,22 +50,27 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planner import metrics
-from planner.alley_ocp import AlleyOcp, AlleySolution, get_alley_ocp, node_states
+from planner.alley_ocp import AlleyOcp, AlleySolution, node_states
 from planner.curves import PiecewiseBezier
 from planner.dubins import dubins_shortest
 from planner.legs import LegTrace, trace_leg
 from planner.manoeuvre import ManoeuvreCertificate, certify_legs
 from planner.pieces import Piece, body_corners, bucket, near, padded
-from planner.plan import PlanResult, _verify
+from planner.result import PlanResult, PlanStatus
 from planner.settings import PlanSettings, PlanTask
 from planner.smooth_ocp import OcpSolution, quintic_chain
+from planner.verify import verify as _verify
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Slot
+
+if TYPE_CHECKING:
+    from planner.plan import Planner
 
 __all__ = ["ALLEY_INTERVALS", "END_POS_TOL_M", "PRUNE_M", "AlleyEnd", "alley_end_errors",
            "plan_alley"]
@@ -293,7 +298,8 @@ def _certify(sol: AlleySolution, task: PlanTask, settings: PlanSettings,
 
 
 def _result(task: PlanTask, settings: PlanSettings, out: _Outcome | None, sol: AlleySolution | None,
-            success: bool, status: str, reason: str, iterations: int, t0: float) -> PlanResult:
+            success: bool, status: PlanStatus, reason: str, iterations: int,
+            t0: float) -> PlanResult:
     nan = math.nan
     if out is None:
         return PlanResult(success=False, status=status,
@@ -345,7 +351,7 @@ def _failure(out: _Outcome, task: PlanTask) -> str:
     return "No certified alley dock with one cusp: " + "; ".join(parts) + "."
 
 
-def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
+def plan_alley(task: PlanTask, settings: PlanSettings, planner: Planner) -> PlanResult:
     """Plan and certify the one-cusp alley dock for ``task`` (module docstring); never raises."""
     t0 = time.perf_counter()
     if task.vehicle is None or task.slot is None:
@@ -360,7 +366,7 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
     n = ALLEY_INTERVALS
     offset = np.asarray(task.start_xy, dtype=float)
     stop = _stop_axle(slot, v, task.stop_margin_m)
-    sig_f = settings.sharpness_per_m2
+    sig_f = task.sharpness_per_m2
     sigmas = (sig_f, sig_f * v.forward_speed_mps / v.reverse_speed_mps)
     best: tuple[_Outcome, AlleySolution] | None = None
     iterations = 0
@@ -387,7 +393,7 @@ def plan_alley(task: PlanTask, settings: PlanSettings) -> PlanResult:
             k_obs = bucket(max(len(chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
             n_v = bucket(max([pieces[i].vertices.shape[0] for i in chosen] + [3]), (4, 8, 16))
             n_h = bucket(max(planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
-            new = get_alley_ocp(n, k_obs, n_v, settings.cusp_steering == "continuous",
+            new = planner.build(AlleyOcp, n, k_obs, n_v, settings.cusp_steering == "continuous",
                                 settings.max_iter, settings.solver_options, n_h)
             polys = padded(pieces, chosen, k_obs, n_v, far)
             padded_planes = np.vstack([planes, np.tile([0.0, 0.0, 1e3],

@@ -20,16 +20,15 @@ the module docstring there says why): for each node × body × constrained piece
 Pieces are the yard's obstacles and the boundary's edges (segments); the planner chooses
 which (:mod:`planner.alley`). The sizes are build-time (bucketed), the geometry, the end
 target, the clearance and the vehicle are parameters: one build per process serves every task
-of the same sizes (:func:`get_alley_ocp`).
+of the same sizes (a :class:`planner.Planner` keeps it).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -38,7 +37,7 @@ from planner.ipopt_run import run_ipopt
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 
-__all__ = ["AlleyOcp", "AlleySolution", "get_alley_ocp", "node_states"]
+__all__ = ["AlleyOcp", "AlleySolution", "node_states"]
 
 _NX = 5  # x, y, φ, z, ψ
 _SCALARS = ("radius", "sig_f", "sig_r", "L0", "a", "L1", "tr_rear", "tr_front", "tr_half",
@@ -96,13 +95,9 @@ class AlleyOcp:
         Extra ``nlpsol`` options.
     """
 
-    builds: ClassVar[int] = 0
-    """How many alley OCPs were built in this process (tests check reuse)."""
-
     def __init__(self, intervals: int, pieces: int, vertices: int, continuous: bool,
                  max_iter: int = 500, solver_options: Mapping[str, Any] | None = None,
                  half_planes: int = 4) -> None:
-        AlleyOcp.builds += 1
         n = self.n = int(intervals)
         k_obs = self.pieces = int(pieces)
         n_v = self.vertices = int(vertices)
@@ -273,21 +268,3 @@ class AlleyOcp:
                              lengths=(float(lengths[0]), float(lengths[1])),
                              return_status=run.return_status, solver_success=run.success,
                              iterations=run.iterations, solve_time_s=run.time_s)
-
-
-_CACHE: dict[tuple[Any, ...], AlleyOcp] = {}
-
-
-def get_alley_ocp(intervals: int, pieces: int, vertices: int, continuous: bool,
-                  max_iter: int = 500, solver_options: Mapping[str, Any] | None = None,
-                  half_planes: int = 4) -> AlleyOcp:
-    """The cached :class:`AlleyOcp` for these sizes and options (built on first use only)."""
-    key = (int(intervals), int(pieces), int(vertices), bool(continuous), int(max_iter),
-           json.dumps(dict(solver_options or {}), sort_keys=True, default=str),
-           int(half_planes))
-    ocp = _CACHE.get(key)
-    if ocp is None:
-        ocp = AlleyOcp(intervals, pieces, vertices, continuous, max_iter, solver_options,
-                       half_planes)
-        _CACHE[key] = ocp
-    return ocp

@@ -13,13 +13,15 @@ Conventions
   ``m`` parameters it returns ``(m, 2)``. Symbolic evaluation returns a CasADi ``1 x 2`` row.
 * ``to_bezier()`` gives every family as a :class:`PiecewiseBezier`, the form the metrics and
   the certificate work on.
+* :class:`Curve` is that interface as a protocol: every family implements it, and the
+  metrics, certificates, planners and results take a ``Curve``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from math import comb
-from typing import Any, Literal, TypeAlias
+from typing import Any, Literal, Protocol, TypeAlias, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -27,6 +29,7 @@ import numpy as np
 __all__ = [
     "BSpline",
     "Bezier",
+    "Curve",
     "PiecewiseBezier",
     "bernstein_matrix",
     "hybrid_paper",
@@ -42,6 +45,55 @@ _SYMBOLIC = (ca.SX, ca.MX)
 
 def _is_sym(x: Any) -> bool:
     return isinstance(x, _SYMBOLIC)
+
+
+@runtime_checkable
+class Curve(Protocol):
+    """A planar curve family: points and parameter derivatives, piecewise Bezier, length.
+
+    Evaluation works on floats, numpy arrays and CasADi symbols alike; ``length()`` and the
+    metrics need numeric control points.
+    """
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        """The parameter interval ``(u_start, u_end)``."""
+        ...
+
+    @property
+    def is_symbolic(self) -> bool:
+        """True when the control points are CasADi symbols."""
+        ...
+
+    def point(self, u: Param) -> Any:
+        """Points at parameter(s) ``u``."""
+        ...
+
+    def derivative(self, u: Param, order: int = 1) -> Any:
+        """The ``order``-th parameter derivative at ``u``."""
+        ...
+
+    def to_bezier(self) -> PiecewiseBezier:
+        """The same curve as piecewise Bezier (the certificates' form)."""
+        ...
+
+    def translated(self, offset: Any) -> Curve:
+        """The same curve moved by ``offset`` (x, y)."""
+        ...
+
+    def length(self) -> float:
+        """Arc length (m), by :func:`planner.metrics.length`."""
+        ...
+
+
+class _Length:
+    """``length()`` for every family: the metrics' adaptive quadrature on its pieces."""
+
+    def length(self) -> float:
+        """Arc length (m), by :func:`planner.metrics.length`."""
+        from planner.metrics import length  # metrics builds on this module
+
+        return float(length(self))  # type: ignore[arg-type]
 
 
 def _as_points(control_points: Any, what: str = "control_points") -> Any:
@@ -93,7 +145,7 @@ def _matmul(m: np.ndarray, pts: Any) -> Any:
     return m @ pts
 
 
-class Bezier:
+class Bezier(_Length):
     """A planar Bezier curve of any degree on ``t in [0, 1]``.
 
     Parameters
@@ -120,6 +172,11 @@ class Bezier:
     def is_symbolic(self) -> bool:
         """True when the control points are CasADi symbols."""
         return _is_sym(self.control_points)
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        """The parameter interval ``(0, 1)``."""
+        return 0.0, 1.0
 
     def _derivative_points(self, order: int) -> tuple[int, Any]:
         """Degree and control points of the ``order``-th hodograph (zero curve past the degree)."""
@@ -204,7 +261,7 @@ def _casteljau_split(pts: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]
     return np.stack(left), np.stack(right[::-1])
 
 
-class PiecewiseBezier:
+class PiecewiseBezier(_Length):
     """A chain of Bezier segments on the global parameter ``u in [0, len(segments)]``.
 
     Segment ``i`` covers ``[i, i + 1]`` with local parameter ``t = u - i``; derivatives with
@@ -348,7 +405,7 @@ def _derivative_map(knots: np.ndarray, degree: int, n_ctrl: int) -> np.ndarray:
     return m
 
 
-class BSpline:
+class BSpline(_Length):
     """A clamped planar B-spline.
 
     Parameters

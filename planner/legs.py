@@ -39,6 +39,7 @@ import casadi as ca
 import numpy as np
 
 from planner.curves import Bezier, PiecewiseBezier, bernstein_matrix
+from planner.geometry import curvature_terms
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 from vehicle.yard import Slot
@@ -186,8 +187,7 @@ def _path_heading_curvature(curve: PiecewiseBezier, u: np.ndarray
     d1 = curve.derivative(u, 1)
     d2 = curve.derivative(u, 2)
     heading = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
-    sp2 = np.einsum("ij,ij->i", d1, d1)
-    kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / sp2**1.5
+    kappa = curvature_terms(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1]).kappa
     return pts, heading, kappa
 
 

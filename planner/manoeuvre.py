@@ -3,8 +3,8 @@
 Flow (:func:`plan_manoeuvre`, called by :func:`planner.plan` when the task has a vehicle
 and a slot):
 
-1. The forward curve is planned in the open plane (:func:`planner.plan.plan_path`, exactly
-   today's planner), the legs are built from it (:func:`planner.legs.paper_legs`) and
+1. The forward curve is planned in the open plane (:meth:`planner.Planner.plan_path`, the
+   same as without a vehicle), the legs are built from it (:func:`planner.legs.paper_legs`) and
    certified: the hitch limit over every leg, and the yard's clearance when there is one.
    When the open-plane motion already keeps its distance, it is the answer (it is the
    shortest certified path).
@@ -20,10 +20,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 from planner.legs import LegTrace, paper_legs
-from planner.plan import PlanResult, plan_path
-from planner.settings import PlanSettings, PlanTask
+from planner.result import PlanResult
+from planner.settings import PlanTask
+
+if TYPE_CHECKING:
+    from planner.plan import Planner
 
 __all__ = ["ManoeuvreCertificate", "certify_legs", "plan_manoeuvre"]
 
@@ -143,11 +147,11 @@ def _traces(res: PlanResult, task: PlanTask) -> list[LegTrace]:
                       task.start_hitch_rad, task.stop_margin_m, task.straighten_hitch_deg)
 
 
-def plan_manoeuvre(task: PlanTask, settings: PlanSettings) -> PlanResult:
+def plan_manoeuvre(task: PlanTask, planner: Planner) -> PlanResult:
     """Plan and certify the paper manoeuvre for a task with a vehicle and a slot (module doc)."""
     t0 = time.perf_counter()
-    base_task = replace(task, vehicle=None, slot=None, yard=None)
-    res = plan_path(base_task, settings)
+    base_task = task.pinned(vehicle=None, slot=None, yard=None)
+    res = planner.plan_path(base_task)
     if res.curve is None or not res.success:
         return replace(res, solve_time_s=time.perf_counter() - t0)
     try:
@@ -158,7 +162,7 @@ def plan_manoeuvre(task: PlanTask, settings: PlanSettings) -> PlanResult:
     cert = certify_legs(traces, task)
     if not cert.failed(task) or not task.has_yard:
         return _with_legs(res, traces, cert, task, t0)
-    from planner.yard_plan import plan_in_yard
+    from planner.yard_plan import plan_in_yard  # it builds on this module's certificates
 
     assert task.yard is not None
-    return plan_in_yard(task, settings, res, traces, cert, t0)
+    return plan_in_yard(task, planner, res, traces, cert, t0)

@@ -1,6 +1,6 @@
 """Numeric metrics of planar curves: length, curvature, headings, joints, certified bounds.
 
-Every function takes any curve of :mod:`planner.curves` (anything with ``to_bezier()``).
+Every function takes any :class:`~planner.curves.Curve`.
 Pointwise functions (``curvature``, ``heading``, ...) evaluate the curve in its *own*
 parameter (the knot domain for a :class:`~planner.curves.BSpline`); whole-curve functions work
 on the polynomial pieces of ``curve.to_bezier()``, and the ``at_u`` they report is that
@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from planner.curves import PiecewiseBezier, bernstein_matrix
+from planner.curves import Curve, PiecewiseBezier, bernstein_matrix
+from planner.geometry import curvature_terms
 
 __all__ = [
     "CertifiedRadius",
@@ -51,12 +52,12 @@ __all__ = [
 # --------------------------------------------------------------------------- helpers
 
 
-def pieces(curve: Any) -> list[np.ndarray]:
+def pieces(curve: Curve) -> list[np.ndarray]:
     """Numeric control points ``(n + 1, 2)`` of each polynomial piece of ``curve``."""
-    to_bezier = getattr(curve, "to_bezier", None)
-    if to_bezier is None:
-        raise TypeError(f"expected a curve with to_bezier(), got {type(curve).__name__}")
-    pw = to_bezier()
+    if not isinstance(curve, Curve):
+        raise TypeError(f"expected a Curve (planner.curves: point, derivative, to_bezier, "
+                        f"length), got {type(curve).__name__}")
+    pw = curve.to_bezier()
     if not isinstance(pw, PiecewiseBezier):
         raise TypeError("to_bezier() must return a PiecewiseBezier")
     if pw.is_symbolic:
@@ -302,14 +303,14 @@ class CertifiedRate:
     cusp: bool
 
 
-def certified_min_radius(curve: Any, rel_tol: float = 1e-3,
+def certified_min_radius(curve: Curve, rel_tol: float = 1e-3,
                          at_least: float | None = None) -> CertifiedRadius:
     """Certified minimum radius of curvature over the whole curve.
 
     Parameters
     ----------
     curve
-        Any curve with ``to_bezier()`` and numeric control points.
+        A :class:`~planner.curves.Curve` with numeric control points.
     rel_tol
         Relative gap allowed between the certified curvature upper bound and a curvature
         attained on the curve: ``upper_m <= (1 + rel_tol) * lower_m``.
@@ -346,7 +347,7 @@ def certified_min_radius(curve: Any, rel_tol: float = 1e-3,
     return CertifiedRadius(float(lower), float(upper), b.at_u, False)
 
 
-def certified_max_curvature_rate(curve: Any, rel_tol: float = 1e-3,
+def certified_max_curvature_rate(curve: Curve, rel_tol: float = 1e-3,
                                  at_most: float | None = None) -> CertifiedRate:
     """Certified upper bound on ``|dκ/ds| = |N'D - 1.5 N D'| / D^3`` over the whole curve.
 
@@ -390,7 +391,7 @@ def _gl(hod: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return half * (speed @ _GL_W)
 
 
-def length(curve: Any, rtol: float = 1e-9) -> float:
+def length(curve: Curve, rtol: float = 1e-9) -> float:
     """Arc length by adaptive Gauss–Legendre quadrature on each polynomial piece.
 
     An interval is accepted when the 16-point rule on it and on its two halves agree to
@@ -423,7 +424,7 @@ def length(curve: Any, rtol: float = 1e-9) -> float:
 # --------------------------------------------------------------------------- pointwise
 
 
-def _derivs(curve: Any, u: Any, orders: tuple[int, ...]) -> list[np.ndarray]:
+def _derivs(curve: Curve, u: Any, orders: tuple[int, ...]) -> list[np.ndarray]:
     ua = np.asarray(u, dtype=float)
     flat = ua.reshape(-1)
     return [np.atleast_2d(np.asarray(curve.derivative(flat, k), dtype=float)) for k in orders]
@@ -433,17 +434,15 @@ def _shape(values: np.ndarray, u: Any) -> Any:
     return float(values[0]) if np.ndim(u) == 0 else values
 
 
-def curvature(curve: Any, u: Any) -> Any:
+def curvature(curve: Curve, u: Any) -> Any:
     """Signed curvature (1/m, positive turning left) at ``u`` (the curve's own parameter)."""
     d1, d2 = _derivs(curve, u, (1, 2))
-    num = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    sp2 = np.einsum("ij,ij->i", d1, d1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = num / sp2**1.5
+        k = curvature_terms(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1]).kappa
     return _shape(k, u)
 
 
-def radius(curve: Any, u: Any) -> Any:
+def radius(curve: Curve, u: Any) -> Any:
     """Radius of curvature ``1 / |κ|`` (m; ``inf`` where the curve is straight)."""
     k = np.abs(np.asarray(curvature(curve, u), dtype=float))
     with np.errstate(divide="ignore"):
@@ -451,38 +450,35 @@ def radius(curve: Any, u: Any) -> Any:
     return float(r) if np.ndim(u) == 0 else r
 
 
-def heading(curve: Any, u: Any) -> Any:
+def heading(curve: Curve, u: Any) -> Any:
     """Tangent direction ``atan2(y', x')`` in radians at ``u``."""
     (d1,) = _derivs(curve, u, (1,))
     return _shape(np.arctan2(d1[:, 1], d1[:, 0]), u)
 
 
-def curvature_rate(curve: Any, u: Any) -> Any:
+def curvature_rate(curve: Curve, u: Any) -> Any:
     """Signed ``dκ/ds`` (1/m²) at ``u``."""
     d1, d2, d3 = _derivs(curve, u, (1, 2, 3))
-    n = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    dn = d1[:, 0] * d3[:, 1] - d1[:, 1] * d3[:, 0]
-    d = np.einsum("ij,ij->i", d1, d1)
-    dd = 2.0 * np.einsum("ij,ij->i", d1, d2)
     with np.errstate(divide="ignore", invalid="ignore"):
-        rate = (dn * d - 1.5 * n * dd) / d**3
+        rate = curvature_terms(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1], d3[:, 0],
+                               d3[:, 1]).rate
     return _shape(rate, u)
 
 
-def _samples(curve: Any, per_segment: int) -> tuple[PiecewiseBezier, np.ndarray]:
+def _samples(curve: Curve, per_segment: int) -> tuple[PiecewiseBezier, np.ndarray]:
     pw = curve.to_bezier()
     k = pw.n_segments
     u = (np.arange(k)[:, None] + np.linspace(0.0, 1.0, per_segment)[None, :]).reshape(-1)
     return pw, u
 
 
-def max_curvature_rate(curve: Any, samples_per_segment: int = 2001) -> float:
+def max_curvature_rate(curve: Curve, samples_per_segment: int = 2001) -> float:
     """Dense-sampled estimate of ``max |dκ/ds|`` (a lower estimate; see the certificate)."""
     pw, u = _samples(curve, samples_per_segment)
     return float(np.nanmax(np.abs(curvature_rate(pw, u))))
 
 
-def sampled_min_radius(curve: Any, samples_per_segment: int = 2001) -> float:
+def sampled_min_radius(curve: Curve, samples_per_segment: int = 2001) -> float:
     """Dense-sampled minimum radius (an upper estimate of the true minimum)."""
     pw, u = _samples(curve, samples_per_segment)
     return float(np.nanmin(radius(pw, u)))
@@ -498,13 +494,13 @@ def _end_direction(pts: np.ndarray, at_start: bool) -> np.ndarray:
     raise ValueError("degenerate curve: all control points coincide, heading undefined")
 
 
-def start_heading_deg(curve: Any) -> float:
+def start_heading_deg(curve: Curve) -> float:
     """Heading at the start of the curve, degrees in ``(-180, 180]``."""
     v = _end_direction(pieces(curve)[0], True)
     return float(np.degrees(np.arctan2(v[1], v[0])))
 
 
-def end_heading_deg(curve: Any) -> float:
+def end_heading_deg(curve: Curve) -> float:
     """Heading at the end of the curve, degrees in ``(-180, 180]``."""
     v = _end_direction(pieces(curve)[-1], False)
     return float(np.degrees(np.arctan2(v[1], v[0])))
@@ -521,13 +517,13 @@ def _signed_end_curvature(pts: np.ndarray, at_start: bool) -> float:
     return float(n[i] / d[i] ** 1.5)
 
 
-def joint_gaps(curve: Any) -> np.ndarray:
+def joint_gaps(curve: Curve) -> np.ndarray:
     """Distance (m) between the end of each piece and the start of the next (C0 check)."""
     ps = pieces(curve)
     return np.array([np.hypot(*(b[0] - a[-1])) for a, b in pairwise(ps)])
 
 
-def joint_curvature_jumps(curve: Any) -> np.ndarray:
+def joint_curvature_jumps(curve: Curve) -> np.ndarray:
     """``|Δκ|`` (1/m) at each joint; ``nan`` where a side has zero speed."""
     ps = pieces(curve)
     return np.array(
@@ -538,7 +534,7 @@ def joint_curvature_jumps(curve: Any) -> np.ndarray:
     )
 
 
-def joint_tangent_angles(curve: Any) -> np.ndarray:
+def joint_tangent_angles(curve: Curve) -> np.ndarray:
     """Angle (rad, in ``[0, π]``) between the tangents either side of each joint (G1 check)."""
     ps = pieces(curve)
     out = []

@@ -1,8 +1,8 @@
 """The planning NLP: free control points as decision variables, the task as parameters.
 
 One :class:`PlanningProblem` per ``(model, continuity, grid_per_segment, max_iter,
-solver_options)`` is built once (``get_problem`` caches it) and solved many times: start and
-goal pose, R_min, start curvature, sharpness bound, speed floor and objective weights are
+solver_options)`` is built once (a :class:`planner.Planner` keeps it) and solved many times:
+start and goal pose, R_min, start curvature, sharpness bound, speed floor and objective weights are
 CasADi *parameters*; heading tolerances enter through the variable bounds; so a new task, a
 multi-start or a tightened radius never rebuilds anything (docs/architecture.md, convention 3).
 
@@ -46,34 +46,32 @@ hybrid, g2
     ``(x, y, ψ, κ)`` and every piece's four leg lengths are decision variables, so G2 holds
     exactly at every joint, the start curvature equals tan(δ0)/L0 and the end curvature is 0
     by construction, and the optimiser moves the joints to where the curvature profile bends.
-    Six quintics leave enough freedom to follow each ramp and arc (lengths within 0.3 % of the
-    smooth optimum) at 45 variables; five lose ~0.5 % at 0°, seven converge more slowly for
-    no measurable gain.
+    Six quintics leave enough freedom to follow each ramp and arc; fewer lose length, more
+    converge more slowly for no gain.
 
-    This NLP is now the g2 hybrid's *fallback*. Its grid constraints are nearly active along
-    every arc and its curvature is a ratio of degree-8/12 polynomials, so IPOPT needs 100–500
-    iterations (4–30 s per plan) and often stops at a worse local optimum. :func:`planner.plan`
-    first solves the same smooth problem as an optimal-control problem in arc length
-    (:mod:`planner.smooth_ocp`: simple bounds, 10–20 iterations) and fits a chain of the same
-    G2 Hermite quintics to it, one piece per clothoid / arc / line of the solution (typically
-    10–20 pieces); this NLP runs only when no such chain can be certified.
+    For the g2 hybrid this NLP is the *fallback*: its grid constraints are nearly active along
+    every arc and its curvature is a ratio of high-degree polynomials, so IPOPT needs many
+    iterations and may stop at a worse local optimum. :func:`planner.plan` first solves the
+    same smooth problem as an optimal-control problem in arc length (:mod:`planner.smooth_ocp`,
+    simple bounds) and represents it by a chain of the same G2 Hermite quintics, one piece per
+    clothoid / arc / line of the solution; this NLP runs only when no such chain certifies.
 
 Numeric conventions: headings in rad CCW from +x; curvature positive turning left.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from planner.curves import Bezier, BSpline, PiecewiseBezier, bernstein_matrix, hybrid_paper
+from planner.geometry import curvature_terms, g2_quintic, quadratic_apex
 from planner.settings import CONTINUITIES, MODELS, PlanTask, Weights
 
 __all__ = [
@@ -82,8 +80,6 @@ __all__ = [
     "ConstraintGroup",
     "PlanningProblem",
     "SolveOutcome",
-    "clear_cache",
-    "get_problem",
 ]
 
 G2_PIECES = 6
@@ -149,10 +145,6 @@ def _unit(angle: Any) -> Any:
     return ca.horzcat(ca.cos(angle), ca.sin(angle))
 
 
-def _normal(angle: Any) -> Any:
-    return ca.horzcat(-ca.sin(angle), ca.cos(angle))
-
-
 def _grid_derivatives(bez: Bezier, t: np.ndarray, orders: int) -> list[Any]:
     """Derivatives 1..orders of a (symbolic) Bezier at numeric ``t``, each ``m x 2``."""
     out = []
@@ -169,16 +161,7 @@ def _grid_derivatives(bez: Bezier, t: np.ndarray, orders: int) -> list[Any]:
 def _curvature_terms(bez: Bezier, t: np.ndarray) -> tuple[Any, Any, Any]:
     """Speed², curvature and dκ/ds of a Bezier at numeric ``t`` (column vectors)."""
     d1, d2, d3 = _grid_derivatives(bez, t, 3)
-    x1, y1 = d1[:, 0], d1[:, 1]
-    x2, y2 = d2[:, 0], d2[:, 1]
-    x3, y3 = d3[:, 0], d3[:, 1]
-    sp2 = x1 * x1 + y1 * y1
-    num = x1 * y2 - y1 * x2
-    kappa = num / sp2**1.5
-    dnum = x1 * y3 - y1 * x3
-    dsp2 = 2 * (x1 * x2 + y1 * y2)
-    rate = (dnum * sp2 - 1.5 * num * dsp2) / sp2**3
-    return sp2, kappa, rate
+    return curvature_terms(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1], d3[:, 0], d3[:, 1])
 
 
 class PlanningProblem:
@@ -196,9 +179,6 @@ class PlanningProblem:
         Extra ``nlpsol`` options (override the defaults here).
     """
 
-    builds: ClassVar[int] = 0
-    """How many problems have been built in this process (tests check reuse)."""
-
     def __init__(
         self,
         model: str,
@@ -214,7 +194,6 @@ class PlanningProblem:
             raise ValueError(
                 f"unknown continuity {continuity!r}; allowed: {', '.join(CONTINUITIES)}"
             )
-        PlanningProblem.builds += 1
         self.model = model
         self.continuity = continuity
         self.grid_per_segment = int(grid_per_segment)
@@ -422,23 +401,15 @@ class PlanningProblem:
         self, v: dict[str, Any], p0: Any, th0: Any, pg: Any, thg: Any, kappa0: Any, radius: Any
     ) -> list[Bezier]:
         n = self.g2_pieces
-        deg = 5
-        ratio = deg / (deg - 1)  # κ at a Bezier end = (n-1)/n · cross / |leg|³
         jx = [p0] + [ca.reshape(v["J"][2 * k:2 * k + 2], 1, 2) for k in range(n - 1)] + [pg]
         psi = [th0] + [v["psi"][k] for k in range(n - 1)] + [thg + v["phi"]]
         kap = [kappa0] + [v["z"][k] / radius for k in range(n - 1)] + [0]
         pieces = []
         for k in range(n):
-            a0, c0, a1, c1 = v["a0"][k], v["c0"][k], v["a1"][k], v["c1"][k]
-            ts, ns = _unit(psi[k]), _normal(psi[k])
-            te, ne = _unit(psi[k + 1]), _normal(psi[k + 1])
-            q0 = jx[k]
-            q1 = q0 + a0 * ts
-            q2 = q1 + c0 * ts + ratio * kap[k] * a0**2 * ns
-            q5 = jx[k + 1]
-            q4 = q5 - a1 * te
-            q3 = q4 - c1 * te + ratio * kap[k + 1] * a1**2 * ne
-            pieces.append(Bezier(ca.vertcat(q0, q1, q2, q3, q4, q5)))
+            legs = (v["a0"][k], v["c0"][k], v["a1"][k], v["c1"][k])
+            q = g2_quintic((jx[k][0], jx[k][1]), psi[k], kap[k],
+                           (jx[k + 1][0], jx[k + 1][1]), psi[k + 1], kap[k + 1], legs)
+            pieces.append(Bezier(ca.vertcat(*[ca.horzcat(x, y) for x, y in q])))
         return pieces
 
     # ----------------------------------------------------------------- per-solve data
@@ -628,44 +599,8 @@ class PlanningProblem:
     @staticmethod
     def _quadratic_leg(task: PlanTask) -> float:
         """Leg ``a`` where the start ray meets the goal's approach line (or half the chord)."""
-        p0 = np.array(task.start_xy)
-        pg = np.array(task.goal_xy)
-        t0 = np.array([math.cos(task.start_heading_rad), math.sin(task.start_heading_rad)])
-        tg = np.array([math.cos(task.goal_heading_rad), math.sin(task.goal_heading_rad)])
-        # p0 + a t0 = pg - b tg
-        m = np.column_stack([t0, tg])
-        if abs(np.linalg.det(m)) > 1e-9:
-            a, b = np.linalg.solve(m, pg - p0)
-            if a > 0 and b > 0:
-                return float(a)
-        return 0.5 * float(np.linalg.norm(pg - p0))
-
-
-_CACHE: dict[tuple[Any, ...], PlanningProblem] = {}
-
-
-def _key(model: str, continuity: str, grid: int, max_iter: int,
-         solver_options: Mapping[str, Any]) -> tuple[Any, ...]:
-    return (model, continuity, int(grid), int(max_iter),
-            json.dumps(dict(solver_options), sort_keys=True, default=str))
-
-
-def get_problem(
-    model: str,
-    continuity: str,
-    grid_per_segment: int = 24,
-    max_iter: int = 500,
-    solver_options: Mapping[str, Any] | None = None,
-) -> PlanningProblem:
-    """The cached :class:`PlanningProblem` for these options (built on first use only)."""
-    key = _key(model, continuity, grid_per_segment, max_iter, solver_options or {})
-    prob = _CACHE.get(key)
-    if prob is None:
-        prob = PlanningProblem(model, continuity, grid_per_segment, max_iter, solver_options)
-        _CACHE[key] = prob
-    return prob
-
-
-def clear_cache() -> None:
-    """Forget every built problem (tests; a worker process builds its own)."""
-    _CACHE.clear()
+        apex = quadratic_apex(task.start_xy, task.start_heading_rad, task.goal_xy,
+                              task.goal_heading_rad)
+        if apex is not None:
+            return apex[0]
+        return 0.5 * math.dist(task.start_xy, task.goal_xy)

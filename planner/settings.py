@@ -1,9 +1,9 @@
 """What to plan (:class:`PlanTask`) and how (:class:`PlanSettings`): frozen, validated dataclasses.
 
 The scenario YAML's ``planner:`` section maps one to one onto :class:`PlanSettings`
-(``model, continuity, min_radius_m, max_sharpness_per_m2, weights{length, heading,
-smoothness}, starts, grid_per_segment, max_iter, solver_options``); ``min_radius_m`` and the
-poses go into :class:`PlanTask` because they describe the problem, not the method. The
+(``model, continuity, weights{length, heading, smoothness}, starts, grid_per_segment,
+max_iter, solver_options, ...``); ``min_radius_m``, ``max_sharpness_per_m2`` and the poses go
+into :class:`PlanTask` because they describe the problem, not the method. The
 conversion lives in ``scenarios`` (the planner never imports it).
 
 Malformed values (wrong types, NaN, unknown names) raise :class:`ValueError` listing what is
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any, Literal, get_args
 
@@ -88,6 +88,11 @@ class PlanTask:
     """Signed path curvature at the start (1/m) = tan(δ0)/L0; used by ``continuity="g2"``."""
     min_radius_m: float = 15.0
     """Minimum turning radius R_min (m); the certified radius must not be below it."""
+    max_sharpness_per_m2: float | None = None
+    """Bound σ_max on ``|dκ/ds|`` (1/m²) for ``continuity="g2"``; None: the steering-rate limit
+    of the task's vehicle at its forward speed, δ̇_max / (L0·v)
+    (:attr:`VehicleParams.max_sharpness_per_m2`), or of the default truck without a vehicle.
+    Read it through :attr:`sharpness_per_m2`."""
     vehicle: VehicleParams | None = None
     """The rig (lengths, bodies, hitch limit). With ``slot`` it makes :func:`planner.plan`
     return the manoeuvre's legs with certified clearance and hitch; None: the path only."""
@@ -125,6 +130,26 @@ class PlanTask:
             )
         if self.min_radius_m <= 0.0:
             raise ValueError(f"min_radius_m must be > 0, got {self.min_radius_m}")
+        if self.max_sharpness_per_m2 is not None:
+            v = _finite("max_sharpness_per_m2", self.max_sharpness_per_m2)
+            if v <= 0.0:
+                raise ValueError(f"max_sharpness_per_m2 must be > 0 or None, got {v}")
+            object.__setattr__(self, "max_sharpness_per_m2", v)
+
+    @property
+    def sharpness_per_m2(self) -> float:
+        """The sharpness bound σ_max in force (1/m²): the field, else the vehicle's limit."""
+        if self.max_sharpness_per_m2 is not None:
+            return self.max_sharpness_per_m2
+        return float((self.vehicle or VehicleParams()).max_sharpness_per_m2)
+
+    def pinned(self, **changes: Any) -> PlanTask:
+        """A copy with ``changes`` whose sharpness bound stays the one in force here.
+
+        Planners drop the vehicle, yard and slot from the tasks they solve in a local frame;
+        pinning keeps those tasks at this task's σ_max rather than the default truck's.
+        """
+        return replace(self, max_sharpness_per_m2=self.sharpness_per_m2, **changes)
 
     @property
     def has_yard(self) -> bool:
@@ -141,6 +166,7 @@ class PlanTask:
         heading_tolerance_deg: float = 0.0,
         start_curvature: float = 0.0,
         min_radius_m: float = 15.0,
+        max_sharpness_per_m2: float | None = None,
     ) -> PlanTask:
         """Build a task with headings in degrees."""
         return cls(
@@ -151,14 +177,17 @@ class PlanTask:
             heading_tolerance_rad=math.radians(heading_tolerance_deg),
             start_curvature=start_curvature,
             min_radius_m=min_radius_m,
+            max_sharpness_per_m2=max_sharpness_per_m2,
         )
 
     @classmethod
     def paper(cls, start_heading_deg: float = 0.0, heading_tolerance_deg: float = 0.0,
-              min_radius_m: float = 15.0) -> PlanTask:
+              min_radius_m: float = 15.0,
+              max_sharpness_per_m2: float | None = None) -> PlanTask:
         """The paper's leg: (-10, 10) at the given heading to (0, 50) at 90°."""
         return cls.from_degrees((-10.0, 10.0), start_heading_deg, (0.0, 50.0), 90.0,
-                                heading_tolerance_deg, 0.0, min_radius_m)
+                                heading_tolerance_deg, 0.0, min_radius_m,
+                                max_sharpness_per_m2)
 
 
 @dataclass(frozen=True)
@@ -195,10 +224,7 @@ class PlanSettings:
     continuity: Continuity = "g2"
     """``g1``: tangent-continuous (curvature may jump; the paper's hybrid, eqs. 14–15).
     ``g2``: curvature-continuous, start curvature = the task's, end curvature 0, and
-    ``|dκ/ds| <= max_sharpness_per_m2``."""
-    max_sharpness_per_m2: float | None = None
-    """Bound on ``|dκ/ds|`` (1/m²) for ``g2``; None: the default truck's steering-rate limit at
-    its forward speed, δ̇_max / (L0·v) ≈ 0.041 (``VehicleParams().max_sharpness_per_m2``)."""
+    ``|dκ/ds|`` within the task's :attr:`PlanTask.sharpness_per_m2`."""
     weights: Weights = field(default_factory=Weights)
     """Objective weights (see :class:`Weights`)."""
     starts: int = 2
@@ -236,11 +262,6 @@ class PlanSettings:
             raise ValueError(
                 f"unknown continuity {self.continuity!r}; allowed: {', '.join(CONTINUITIES)}"
             )
-        if self.max_sharpness_per_m2 is not None:
-            v = _finite("max_sharpness_per_m2", self.max_sharpness_per_m2)
-            if v <= 0.0:
-                raise ValueError(f"max_sharpness_per_m2 must be > 0 or None, got {v}")
-            object.__setattr__(self, "max_sharpness_per_m2", v)
         if isinstance(self.weights, Mapping):
             allowed = ("length", "heading", "smoothness")
             unknown = sorted(set(self.weights) - set(allowed))
@@ -275,10 +296,3 @@ class PlanSettings:
         if not 0.0 < hitch < 90.0:
             raise ValueError(f"end_hitch_deg must be in (0, 90), got {hitch}")
         object.__setattr__(self, "end_hitch_deg", hitch)
-
-    @property
-    def sharpness_per_m2(self) -> float:
-        """The sharpness bound in force (1/m²)."""
-        if self.max_sharpness_per_m2 is None:
-            return float(VehicleParams().max_sharpness_per_m2)
-        return self.max_sharpness_per_m2

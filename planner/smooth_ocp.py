@@ -13,15 +13,15 @@ of high-degree polynomials, 100–500 IPOPT iterations. Written in arc length it
     input    u = (dκ/ds)/σ_max ∈ [-1, 1], constant on each of N intervals
     free     total length L (h = L/N)
     dynamics x' = cos θ, y' = sin θ, θ' = z/R_min, z' = σ_max·R_min·u   (one RK4 step per
-             interval: the integration error is ~1e-10 m at h ≈ 0.5 m)
+             interval; the chain fitted afterwards is what gets certified)
     ends     start pose and z0 = κ0·R_min fixed; goal position fixed, θ_N within the
              tolerance of the goal heading, z_N = 0
     cost     w_length·L + w_heading·(θ_N - θ_goal)² + w_smooth·∫(dκ/ds)² ds
 
 Every bound is a *simple* variable bound, scaled to [-1, 1] (docs/architecture.md, "Numerics that
-matter"), the dynamics are the only equality constraints, and IPOPT converges in 10–20
-iterations (about 10 ms). The problem is built once (:func:`get_smooth_ocp` caches it) with the
-task as parameters; the curvature and sharpness margins and the heading window are bounds,
+matter"), the dynamics are the only equality constraints, and IPOPT converges in few
+iterations. The problem is built once (a :class:`planner.Planner` keeps it) with the task as
+parameters; the curvature and sharpness margins and the heading window are bounds,
 set per solve, so tightening after a failed certificate re-solves without rebuilding.
 
 From the OCP to a certified curve
@@ -33,25 +33,25 @@ heading and curvature exactly, so the chain is G2 by construction, starts at κ0
 the quintic's curvature, as a function of its own arc length, follows the OCP's piecewise-linear
 κ(s). Pieces are grown greedily: the longest span of OCP intervals whose fit stays inside
 the bounds (sampled, with a margin) and close to the OCP's curvature is taken. Clothoid ramps,
-arcs of up to ~45° and lines are each a single quintic to ~1e-9 in κ·R_min; a bang-bang switch
-of the sharpness (a kink in κ(s)) ends a piece. :mod:`planner.plan` then certifies the chain
-with :mod:`planner.metrics`; the OCP's margins (z <= 1 - 2e-4, u <= 1 - 1e-3) absorb the
-fit error, and a failed certificate tightens them.
+arcs of up to 45° and lines are each a single quintic; a bang-bang switch of the sharpness (a
+kink in κ(s)) ends a piece. :mod:`planner.plan` then certifies the chain with
+:mod:`planner.metrics`; the OCP's margins on z and u absorb the fit error, and a failed
+certificate tightens them.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from planner.curves import Bezier, PiecewiseBezier, bernstein_matrix
+from planner.geometry import curvature_terms, g2_quintic
 from planner.settings import PlanTask, Weights
 
 __all__ = [
@@ -59,14 +59,12 @@ __all__ = [
     "OCP_PARAMETER_NAMES",
     "OcpSolution",
     "SmoothOcp",
-    "clear_cache",
-    "get_smooth_ocp",
     "quintic_chain",
 ]
 
 OCP_INTERVALS = 96
-"""Arc-length intervals of the smooth OCP: h ≈ 0.5 m on the paper's leg. The discretisation
-costs < 0.02 % of length there (64: 0.03 %, 32: 0.1 %); the solve time grows ~linearly (13 ms)."""
+"""Arc-length intervals of the smooth OCP (h ≈ 0.5 m on the paper's leg): the discretisation's
+length loss against the smooth optimum shrinks with N, the solve time grows about linearly."""
 
 OCP_PARAMETER_NAMES: tuple[str, ...] = (
     "radius", "sigma", "w_length", "w_heading", "w_smooth", "thg",
@@ -120,14 +118,10 @@ class SmoothOcp:
         Extra ``nlpsol`` options (override the defaults here).
     """
 
-    builds: ClassVar[int] = 0
-    """How many OCPs have been built in this process (tests check reuse)."""
-
     def __init__(self, intervals: int = OCP_INTERVALS, max_iter: int = 300,
                  solver_options: Mapping[str, Any] | None = None) -> None:
         if intervals < 4:
             raise ValueError(f"intervals must be >= 4, got {intervals}")
-        SmoothOcp.builds += 1
         n = self.intervals = int(intervals)
         p = ca.SX.sym("p", len(OCP_PARAMETER_NAMES))
         radius, sigma = p[_Q["radius"]], p[_Q["sigma"]]
@@ -246,30 +240,9 @@ class SmoothOcp:
         )
 
 
-_CACHE: dict[tuple[Any, ...], SmoothOcp] = {}
-
-
-def get_smooth_ocp(intervals: int = OCP_INTERVALS, max_iter: int = 300,
-                   solver_options: Mapping[str, Any] | None = None) -> SmoothOcp:
-    """The cached :class:`SmoothOcp` for these options (built on first use only)."""
-    key = (int(intervals), int(max_iter),
-           json.dumps(dict(solver_options or {}), sort_keys=True, default=str))
-    ocp = _CACHE.get(key)
-    if ocp is None:
-        ocp = SmoothOcp(intervals, max_iter, solver_options)
-        _CACHE[key] = ocp
-    return ocp
-
-
-def clear_cache() -> None:
-    """Forget every built OCP."""
-    _CACHE.clear()
-
-
 # --------------------------------------------------------------------- quintic chain
 
 _DEG = 5
-_RATIO = _DEG / (_DEG - 1)  # κ at a Bezier end = (n-1)/n · cross / |leg|³
 _FIT_T = 0.5 * (1.0 - np.cos(np.linspace(0.0, math.pi, 21)))  # Chebyshev–Lobatto samples
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 # arc length from 0 to each sample: Gauss–Legendre on [0, t_j]
@@ -303,22 +276,11 @@ class _Ends:
 
 
 def _hermite(e: _Ends, legs: np.ndarray) -> np.ndarray:
-    """Control points ``(M, 6, 2)`` of G2 Hermite quintics with legs ``(M, 4)``: a0, c0, a1, c1.
-
-    The same construction as :mod:`planner.problem`'s g2 hybrid: ``Q1 = Q0 + a0·t0``,
-    ``Q2 = Q1 + c0·t0 + (5/4)·κ0·a0²·n0`` and mirrored at the end, so each piece has the given
-    end positions, headings and curvatures whatever the (positive) legs.
-    """
-    t0 = np.stack([np.cos(e.th0), np.sin(e.th0)], -1)
-    n0 = np.stack([-t0[:, 1], t0[:, 0]], -1)
-    t1 = np.stack([np.cos(e.th1), np.sin(e.th1)], -1)
-    n1 = np.stack([-t1[:, 1], t1[:, 0]], -1)
-    a0, c0, a1, c1 = (legs[:, i:i + 1] for i in range(4))
-    q1 = e.p0 + a0 * t0
-    q2 = q1 + c0 * t0 + _RATIO * e.k0[:, None] * a0**2 * n0
-    q4 = e.p1 - a1 * t1
-    q3 = q4 - c1 * t1 + _RATIO * e.k1[:, None] * a1**2 * n1
-    return np.stack([e.p0, q1, q2, q3, q4, e.p1], 1)
+    """Control points ``(M, 6, 2)`` of G2 Hermite quintics with legs ``(M, 4)``: a0, c0, a1, c1
+    (:func:`planner.geometry.g2_quintic`, batched over pieces)."""
+    q = g2_quintic((e.p0[:, 0], e.p0[:, 1]), e.th0, e.k0, (e.p1[:, 0], e.p1[:, 1]), e.th1,
+                   e.k1, tuple(legs[:, i] for i in range(4)))
+    return np.stack([np.stack(pt, -1) for pt in q], 1)
 
 
 def _profile(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -329,13 +291,9 @@ def _profile(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     d1 = _B4 @ h1
     d2 = _B3 @ h2
     d3 = _B2 @ h3
-    sp2 = d1[..., 0] ** 2 + d1[..., 1] ** 2
-    cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
-    dcross = d1[..., 0] * d3[..., 1] - d1[..., 1] * d3[..., 0]
-    dsp2 = 2.0 * (d1[..., 0] * d2[..., 0] + d1[..., 1] * d2[..., 1])
     with np.errstate(divide="ignore", invalid="ignore"):
-        kap = cross / sp2**1.5
-        rate = (dcross * sp2 - 1.5 * cross * dsp2) / sp2**3
+        _, kap, rate = curvature_terms(d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1],
+                                       d3[..., 0], d3[..., 1])
     dc = _B4_CUM @ h1
     sp_c = np.hypot(dc[..., 0], dc[..., 1]).reshape(q.shape[0], *_CUM_T.shape)
     s = (sp_c * _CUM_W).sum(axis=-1)

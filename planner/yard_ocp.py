@@ -29,16 +29,15 @@ the body starts inside and the constraints keep it from crossing any edge.
 
 Build once: the obstacle count and vertex count are build-time sizes (bucketed; unused slots
 hold far-away dummies) and the geometry, the clearance and the vehicle are parameters, so a
-new yard of the same size reuses the built solver (:func:`get_yard_ocp`).
+new yard of the same size reuses the built solver (a :class:`planner.Planner` keeps it).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -49,7 +48,7 @@ from planner.smooth_ocp import OcpSolution
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 
-__all__ = ["YardOcp", "YardSolution", "get_yard_ocp"]
+__all__ = ["YardOcp", "YardSolution"]
 
 _NX = 5  # x, y, θ, z, ψ
 _SCALARS = ("radius", "sigma", "w_length", "w_heading", "w_smooth", "thg", "L0", "a", "L1",
@@ -96,12 +95,8 @@ class YardOcp:
         Extra ``nlpsol`` options.
     """
 
-    builds: ClassVar[int] = 0
-    """How many yard OCPs were built in this process (tests check reuse)."""
-
     def __init__(self, intervals: int, obstacles: int, vertices: int, max_iter: int = 300,
                  solver_options: Mapping[str, Any] | None = None) -> None:
-        YardOcp.builds += 1
         n = self.intervals = int(intervals)
         k_obs = self.obstacles = int(obstacles)
         n_v = self.vertices = int(vertices)
@@ -251,18 +246,3 @@ class YardOcp:
                           return_status=run.return_status, solver_success=run.success,
                           iterations=run.iterations, solve_time_s=run.time_s)
         return YardSolution(ocp=ocp, hitch=nodes[:, 4].copy(), lines=lines.copy())
-
-
-_CACHE: dict[tuple[Any, ...], YardOcp] = {}
-
-
-def get_yard_ocp(intervals: int, obstacles: int, vertices: int, max_iter: int = 300,
-                 solver_options: Mapping[str, Any] | None = None) -> YardOcp:
-    """The cached :class:`YardOcp` for these sizes and options (built on first use only)."""
-    key = (int(intervals), int(obstacles), int(vertices), int(max_iter),
-           json.dumps(dict(solver_options or {}), sort_keys=True, default=str))
-    ocp = _CACHE.get(key)
-    if ocp is None:
-        ocp = YardOcp(intervals, obstacles, vertices, max_iter, solver_options)
-        _CACHE[key] = ocp
-    return ocp

@@ -17,19 +17,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planner.curves import PiecewiseBezier
+from planner.geometry import curvature_terms
 from planner.legs import LegTrace, arc_parameters
 from planner.manoeuvre import ManoeuvreCertificate, _traces, _with_legs, certify_legs
 from planner.pieces import Piece, body_corners, bucket, near, padded
-from planner.plan import PlanResult, _succeed, _verify
+from planner.result import PlanResult, succeed
 from planner.settings import PlanSettings, PlanTask
 from planner.smooth_ocp import quintic_chain
-from planner.yard_ocp import YardOcp, YardSolution, get_yard_ocp
+from planner.verify import verify
+from planner.yard_ocp import YardOcp, YardSolution
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Yard
+
+if TYPE_CHECKING:
+    from planner.plan import Planner
 
 __all__ = ["MARGIN_M", "PRUNE_M", "plan_in_yard"]
 
@@ -115,7 +121,7 @@ def _seed_nodes(curve: PiecewiseBezier, trace: LegTrace, n: int, r_min: float
     pts = curve.point(u)
     d1, d2 = curve.derivative(u, 1), curve.derivative(u, 2)
     th = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
-    kap = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.einsum("ij,ij->i", d1, d1) ** 1.5
+    kap = curvature_terms(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1]).kappa
     psi = np.interp(s, trace.s, trace.states[:, 2] - trace.states[:, 3])
     nodes = np.column_stack([pts, th, kap * r_min, psi])
     return nodes, np.diff(nodes[:, 3]), total_curve
@@ -136,17 +142,18 @@ def _seed(ocp: YardOcp, nodes: np.ndarray, u: np.ndarray, total: float, polys: n
     return ocp.pack(nodes, u, total, lines), float(gap[:, :, :used].min())
 
 
-def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
+def plan_in_yard(task: PlanTask, planner: Planner, open_plane: PlanResult,
                  traces: list[LegTrace], cert: ManoeuvreCertificate, t0: float) -> PlanResult:
     """Re-plan the forward curve around the yard (module docstring); never raises."""
     assert task.yard is not None and task.vehicle is not None and open_plane.curve is not None
     vehicle, yard = task.vehicle, task.yard
+    settings = planner.settings
     if not _controllable(cert, open_plane.length_m):
         return _with_legs(open_plane, traces, cert, task, t0)
     offset = np.array(task.start_xy)
-    local = replace(task, start_xy=(0.0, 0.0), yard=None, slot=None, vehicle=None,
-                    goal_xy=(task.goal_xy[0] - offset[0], task.goal_xy[1] - offset[1]))
-    sigma = settings.sharpness_per_m2
+    local = task.pinned(start_xy=(0.0, 0.0), yard=None, slot=None, vehicle=None,
+                        goal_xy=(task.goal_xy[0] - offset[0], task.goal_xy[1] - offset[1]))
+    sigma = task.sharpness_per_m2
     r_min = task.min_radius_m
     lower = open_plane.lower_bound_length_m
     pieces = _pieces(yard, offset)
@@ -169,8 +176,8 @@ def plan_in_yard(task: PlanTask, settings: PlanSettings, open_plane: PlanResult,
     gap = -math.inf
     for _ in range(_ROUNDS):
         n_v = bucket(max(pieces[i].vertices.shape[0] for i in chosen), (3, 4, 6, 8, 12, 16))
-        new = get_yard_ocp(n, bucket(len(chosen)), n_v, min(settings.max_iter, _MAX_ITER),
-                           settings.solver_options)
+        new = planner.build(YardOcp, n, bucket(len(chosen)), n_v,
+                            min(settings.max_iter, _MAX_ITER), settings.solver_options)
         polys = padded(pieces, chosen, new.obstacles, n_v, far)
         if new is not ocp:  # first round, or more obstacles: fresh lines from the nodes
             if ocp is not None:
@@ -246,8 +253,8 @@ def _certify(sol: YardSolution, local: PlanTask, task: PlanTask, settings: PlanS
     """Chain, path checks and leg certificates of one yard solution (global frame)."""
     ocp_sol = sol.ocp
     curve = quintic_chain(ocp_sol, local, sigma).translated(offset)
-    check = _verify(curve, task, "g2", sigma, lower)
-    res = _succeed(task, settings, ocp_sol.return_status, curve, check, lower, iterations,
+    check = verify(curve, task, "g2", sigma, lower)
+    res = succeed(task, settings, ocp_sol.return_status, curve, check, lower, iterations,
                    word, t0)
     if check.failed:
         res = replace(res, success=False, status="verification_failed")

@@ -25,6 +25,7 @@ def plan_task(scenario: Scenario) -> PlanTask:
         heading_tolerance_deg=tolerance_deg,
         start_curvature=math.tan(math.radians(s.steer_deg)) / params.tractor_wheelbase_m,
         min_radius_m=scenario.planner.min_radius_m,
+        max_sharpness_per_m2=scenario.planner.max_sharpness_per_m2,
     )
     tracker = scenario.tracker
     return dataclasses.replace(
@@ -45,11 +46,8 @@ def _goal(scenario: Scenario) -> tuple[tuple[float, float], float, float]:
 
 
 def plan_settings(scenario: Scenario) -> PlanSettings:
-    """Planner settings; the sharpness bound defaults to this scenario's own vehicle."""
-    sharpness = scenario.planner.max_sharpness_per_m2
-    if sharpness is None:
-        sharpness = scenario.vehicle_params().max_sharpness_per_m2
-    settings: PlanSettings = scenario.planner.to_settings(max_sharpness_per_m2=sharpness)
+    """Planner settings (R_min and the sharpness bound belong to the task: :func:`plan_task`)."""
+    settings: PlanSettings = scenario.planner.to_settings()
     return settings
 
 

@@ -24,7 +24,7 @@ def _control_polygons(result: PlanResult) -> list[np.ndarray]:
         return []
     if isinstance(curve, BSpline):
         return [np.asarray(curve.control_points)]
-    return [np.asarray(s.control_points) for s in curve.segments]
+    return [np.asarray(s.control_points) for s in curve.to_bezier().segments]
 
 
 def leg_states(result: PlanResult, wheelbase_m: float) -> np.ndarray:
@@ -108,7 +108,7 @@ def write_plan_figures(out: Path, result: PlanResult, task: PlanTask,
     a2.set_ylabel("heading [deg]")
     a2.set_xlabel("arc length s [m]")
     if settings.continuity == "g2":
-        a1.set_title(f"|dκ/ds| limit {settings.sharpness_per_m2:.4f} 1/m²", fontsize=9)
+        a1.set_title(f"|dκ/ds| limit {task.sharpness_per_m2:.4f} 1/m²", fontsize=9)
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
         a.legend(loc="best", fontsize=8)

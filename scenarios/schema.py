@@ -104,15 +104,19 @@ class SlotSpec(_Section):
 
 
 # The planner's and tracker's sections mirror their settings dataclasses (one source of truth
-# for names, types and defaults); R_min belongs to the task, so the planner section adds it.
+# for names, types and defaults); R_min and the sharpness bound belong to the task, so the
+# planner section adds them (None: the scenario vehicle's steering-rate limit).
 _PlannerSection: Any = section_model(
-    PlanSettings, extra_fields={"min_radius_m": (Annotated[float, Field(gt=0)], 15.0)},
+    PlanSettings, extra_fields={
+        "min_radius_m": (Annotated[float, Field(gt=0)], 15.0),
+        "max_sharpness_per_m2": (Annotated[float, Field(gt=0)] | None, None)},
     name="PlannerSection")
 _TrackerSection: Any = section_model(TrackerSettings, name="TrackerSection")
 
 
 class PlannerSpec(_PlannerSection):
-    """Planner settings: :class:`planner.settings.PlanSettings`'s fields and ``min_radius_m``."""
+    """Planner settings: :class:`planner.settings.PlanSettings`'s fields, ``min_radius_m`` and
+    ``max_sharpness_per_m2`` (the task's, :class:`planner.settings.PlanTask`)."""
 
 
 class TrackerSpec(_TrackerSection):

@@ -120,7 +120,7 @@ def check_result(task: PlanTask, settings: PlanSettings, res: PlanResult) -> Non
         k0 = float(metrics.curvature(pw, 0.0))
         k1 = float(metrics.curvature(pw, float(pw.n_segments)))
         assert abs(k0 - task.start_curvature) <= 1e-5 / r_min and abs(k1) <= 1e-5 / r_min
-        sigma = settings.sharpness_per_m2
+        sigma = task.sharpness_per_m2
         rate = metrics.certified_max_curvature_rate(curve, CERT_REL_TOL, at_most=sigma)
         assert rate.upper_per_m2 <= sigma and res.max_sharpness_per_m2 <= sigma
     # length: no path with this radius reaching this end pose can be shorter than Dubins'

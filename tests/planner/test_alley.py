@@ -63,7 +63,7 @@ def test_dock_alley_plans_one_cusp_certified(docked: tuple[PlanTask, PlanResult]
                               2 * math.pi)) < 1e-6
     assert abs(f.trailer_heading_rad[-1] - r.trailer_heading_rad[0]) < 1e-9
     # the reverse leg's sharpness may exceed the forward bound, never the reverse one
-    sig_f = ALLEY.sharpness_per_m2
+    sig_f = task.sharpness_per_m2
     sig_r = sig_f * VEHICLE.forward_speed_mps / VEHICLE.reverse_speed_mps
     rates = [metrics.certified_max_curvature_rate(leg.curve).upper_per_m2 for leg in res.legs]
     assert rates[0] <= sig_f * (1 + 2e-3)

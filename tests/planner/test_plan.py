@@ -40,11 +40,11 @@ def test_hybrid_g1_within_half_a_percent_of_dubins(heading: int) -> None:
     assert [s.degree for s in r.curve.segments] == [3, 2, 3]
 
 
-def _check_g2(r: PlanResult, settings: PlanSettings, start_curvature: float = 0.0) -> None:
+def _check_g2(r: PlanResult, task: PlanTask, start_curvature: float = 0.0) -> None:
     """The g2 promises, rechecked from the curve alone."""
     assert isinstance(r.curve, PiecewiseBezier)
     assert all(seg.degree == 5 for seg in r.curve.segments)
-    sigma = settings.sharpness_per_m2
+    sigma = task.sharpness_per_m2
     assert r.max_sharpness_per_m2 <= sigma
     assert metrics.certified_max_curvature_rate(r.curve, FINE, sigma).upper_per_m2 <= sigma
     assert np.max(metrics.joint_curvature_jumps(r.curve)) < 1e-8
@@ -58,9 +58,10 @@ def _check_g2(r: PlanResult, settings: PlanSettings, start_curvature: float = 0.
 @pytest.mark.parametrize("heading", [0, 30])
 def test_hybrid_g2_near_the_smooth_optimum(heading: int) -> None:
     settings = PlanSettings(model="hybrid", continuity="g2")
-    r = plan(PlanTask.paper(heading), settings)
+    task = PlanTask.paper(heading)
+    r = plan(task, settings)
     _check_success(r, heading)
-    _check_g2(r, settings)
+    _check_g2(r, task)
     assert r.status == "solved"
     assert r.length_m <= 1.005 * SMOOTH[heading]
 
@@ -68,9 +69,10 @@ def test_hybrid_g2_near_the_smooth_optimum(heading: int) -> None:
 def test_hybrid_g2_with_a_goal_tolerance_is_no_longer_than_the_exact_optimum() -> None:
     # 90° ± 5°: the relaxed optimum can only be shorter (the old NLP found 50.42 m here)
     settings = PlanSettings()
-    r = plan(PlanTask.paper(0, heading_tolerance_deg=5.0), settings)
+    task = PlanTask.paper(0, heading_tolerance_deg=5.0)
+    r = plan(task, settings)
     assert r.success and r.status == "solved", r.reason
-    _check_g2(r, settings)
+    _check_g2(r, task)
     assert abs(r.end_heading_deg - 90.0) <= 5.0 + 1e-6
     assert r.length_m >= r.lower_bound_length_m
     assert r.length_m <= 1.005 * SMOOTH[0]
@@ -91,7 +93,7 @@ def test_hybrid_g2_envelope_corners(x: float, y: float, heading: float, radius: 
     settings = PlanSettings()
     r = plan(task, settings)
     assert r.success, r.reason
-    _check_g2(r, settings, kappa0)
+    _check_g2(r, task, kappa0)
     assert r.min_radius_m >= radius
     assert metrics.certified_min_radius(r.curve, FINE, radius).lower_m >= radius
     assert r.start_heading_deg == pytest.approx(heading, abs=1e-6)
@@ -100,10 +102,10 @@ def test_hybrid_g2_envelope_corners(x: float, y: float, heading: float, radius: 
 
 def test_hybrid_g2_small_sharpness_falls_back_to_a_loop() -> None:
     # σ_max = 0.01: the Dubins LSR has no smooth neighbour; later words are tried in turn
-    settings = PlanSettings(max_sharpness_per_m2=0.01)
-    r = plan(PlanTask.paper(0), settings)
+    task = PlanTask.paper(0, max_sharpness_per_m2=0.01)
+    r = plan(task, PlanSettings())
     assert r.success, r.reason
-    _check_g2(r, settings)
+    _check_g2(r, task)
 
 
 def test_quadratic_is_infeasible_with_a_reason() -> None:

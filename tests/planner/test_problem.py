@@ -6,45 +6,52 @@ import numpy as np
 import pytest
 
 from planner import metrics, problem, smooth_ocp
-from planner.plan import plan
-from planner.problem import PlanningProblem, get_problem
+from planner.plan import Planner, clear_cache, plan, planner_for
+from planner.problem import PlanningProblem
 from planner.settings import PlanSettings, PlanTask, Weights
 
 
 def test_problem_is_built_once_and_reused_across_tasks() -> None:
-    problem.clear_cache()
-    before = PlanningProblem.builds
     settings = PlanSettings(model="cubic", continuity="g1", starts=2)
+    planner = Planner(settings)
     for h in (20, 25, 30):
-        plan(PlanTask.paper(h), settings)
+        planner.plan(PlanTask.paper(h))
     # the base grid and the doubled grid of the tightening round: two builds, then reuse
-    assert PlanningProblem.builds - before <= 2
-    assert get_problem("cubic", "g1", settings.grid_per_segment, settings.max_iter,
-                       settings.solver_options) is get_problem(
-        "cubic", "g1", settings.grid_per_segment, settings.max_iter, settings.solver_options)
-    assert PlanningProblem.builds - before <= 2
+    assert planner.built["PlanningProblem"] <= 2
+    assert planner.problem() is planner.problem()
+    assert planner.built["PlanningProblem"] <= 2
 
 
 def test_g2_plan_builds_its_ocp_once_and_no_nlp() -> None:
-    problem.clear_cache()
-    smooth_ocp.clear_cache()
-    nlp_before, ocp_before = PlanningProblem.builds, smooth_ocp.SmoothOcp.builds
-    settings = PlanSettings()  # the default: hybrid, g2
+    planner = Planner(PlanSettings())  # the default: hybrid, g2
     for h, tol in ((0, 0.0), (30, 0.0), (10, 5.0)):
-        assert plan(PlanTask.paper(h, heading_tolerance_deg=tol), settings).success
-    assert smooth_ocp.SmoothOcp.builds - ocp_before == 1
-    assert PlanningProblem.builds == nlp_before  # the quintic NLP is only the fallback
-    assert smooth_ocp.get_smooth_ocp(max_iter=settings.max_iter,
-                                     solver_options=settings.solver_options) is \
-        smooth_ocp.get_smooth_ocp(max_iter=settings.max_iter,
-                                  solver_options=settings.solver_options)
-    assert smooth_ocp.SmoothOcp.builds - ocp_before == 1
+        assert planner.plan(PlanTask.paper(h, heading_tolerance_deg=tol)).success
+    assert planner.built["SmoothOcp"] == 1
+    assert planner.built["PlanningProblem"] == 0  # the quintic NLP is only the fallback
+    assert planner.smooth_ocp() is planner.smooth_ocp()
+    assert planner.built["SmoothOcp"] == 1
+
+
+def test_one_shot_plan_reuses_a_cached_planner_across_settings() -> None:
+    clear_cache()
+    first = planner_for(PlanSettings())
+    plan(PlanTask.paper(0), PlanSettings())
+    # other weights or another model: the same built problems, no new OCP
+    again = planner_for(PlanSettings(weights={"length": 2.0}))
+    assert again.solvers is first.solvers and again.settings.weights.length == 2.0
+    plan(PlanTask.paper(10), PlanSettings(weights={"length": 2.0}))
+    assert first.built["SmoothOcp"] == 1
+    # other build options: a Planner of its own
+    other = planner_for(PlanSettings(max_iter=123))
+    assert other.solvers is not first.solvers
+    clear_cache()
+    assert planner_for(PlanSettings()).solvers is not first.solvers
 
 
 def test_smooth_ocp_solution_meets_its_bounds() -> None:
     task = PlanTask.paper(20)
-    ocp = smooth_ocp.get_smooth_ocp()
-    sigma = PlanSettings().sharpness_per_m2
+    ocp = smooth_ocp.SmoothOcp()
+    sigma = task.sharpness_per_m2
     from planner.dubins import dubins_shortest
 
     path = dubins_shortest(task.start_xy, task.start_heading_rad, task.goal_xy,
@@ -67,7 +74,7 @@ def test_smooth_ocp_solution_meets_its_bounds() -> None:
 
 
 def test_named_groups_and_parameters() -> None:
-    prob = get_problem("hybrid", "g2")
+    prob = PlanningProblem("hybrid", "g2")
     names = [g.name for g in prob.groups]
     assert names[:3] == ["curvature", "speed_floor", "sharpness"]
     assert {"g2_joints", "start_curvature", "end_curvature"} <= set(prob.structural)
@@ -80,7 +87,7 @@ def test_named_groups_and_parameters() -> None:
 
 
 def test_quadratic_end_heading_group_uses_the_tolerance() -> None:
-    prob = get_problem("quadratic", "g1")
+    prob = PlanningProblem("quadratic", "g1")
     task = PlanTask.paper(0, heading_tolerance_deg=5)
     lbg, ubg = prob.g_bounds(task)
     grp = next(g for g in prob.groups if g.name == "end_heading")

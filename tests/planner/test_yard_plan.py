@@ -10,14 +10,16 @@ import numpy as np
 import pytest
 import shapely
 
-from planner.plan import plan, sample_curve
+from planner.plan import Planner, plan
+from planner.sampling import sample_curve
 from planner.settings import PlanTask
-from planner.yard_ocp import YardOcp
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 from vehicle.yard import Obstacle, Slot, Yard, box_polygon
 
 VEHICLE = VehicleParams()
+PLANNER = Planner()
+"""One planner for the yard fixtures, so a test can read what it built."""
 SLOT = Slot(0.0, 0.0, 90.0, 3.6, 16.0)
 PAPER = replace(PlanTask.from_degrees((-10.0, 10.0), 0.0, (0.0, 50.0), 90.0, 5.0),
                 vehicle=VEHICLE, slot=SLOT)
@@ -36,7 +38,7 @@ def open_plane():
 
 @pytest.fixture(scope="module", params=[BOX, KIOSK], ids=["box", "polygon"])
 def avoided(request):
-    return request.param, plan(replace(PAPER, yard=_yard(request.param)))
+    return request.param, PLANNER.plan(replace(PAPER, yard=_yard(request.param)))
 
 
 def _corners(states: np.ndarray) -> np.ndarray:
@@ -106,9 +108,9 @@ def test_dense_check_agrees_with_the_certificate(avoided):
 def test_same_size_yard_reuses_the_built_ocp(avoided):
     obstacle, _ = avoided
     moved = Obstacle(obstacle.name, obstacle.polygon + np.array([0.1, 0.3]))
-    builds = YardOcp.builds
-    r = plan(replace(PAPER, yard=_yard(moved)))
-    assert YardOcp.builds == builds
+    builds = PLANNER.built["YardOcp"]
+    r = PLANNER.plan(replace(PAPER, yard=_yard(moved)))
+    assert PLANNER.built["YardOcp"] == builds
     assert r.success and r.clearance_m >= 0.3
 
 

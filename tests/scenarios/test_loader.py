@@ -186,9 +186,9 @@ def test_planner_section_maps_to_plan_settings_with_vehicle_sharpness():
     from scenarios.convert import plan_settings, plan_task
 
     s = load(DEFAULT_SCENARIO, ["vehicle.max_steer_rate_deg_s=10", "start.steer_deg=5"])
-    settings = plan_settings(s)
-    assert settings.max_sharpness_per_m2 == pytest.approx(
+    assert plan_settings(s).model == s.planner.model
+    task = plan_task(s)  # the sharpness bound is the task's, next to R_min
+    assert task.sharpness_per_m2 == pytest.approx(
         math.radians(10) / (3.8 * 10 / 3.6))
-    task = plan_task(s)
     assert task.start_curvature == pytest.approx(math.tan(math.radians(5)) / 3.8)
     assert task.min_radius_m == 15.0

@@ -1,0 +1,140 @@
+"""The default planner, hybrid/g2: the arc-length OCP, a G2 quintic chain, the certificate.
+
+The first ``settings.starts`` Dubins words are solved by :class:`planner.smooth_ocp.SmoothOcp`
+(from the word smoothed at the sharpness limit; a failed start is retried by sharpness
+homotopy) and the best two solutions become G2 chains of Hermite quintics, which are
+certified. If a certificate fails on curvature or sharpness only, the OCP's bounds are
+tightened by the certified shortfall and it is re-solved warm (and the chain's pieces are
+shortened). If no chain passes, the remaining words are tried in order of length: a word may
+have no smooth neighbour (with a small σ_max the answer is often a loop).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.dubins import DubinsPath
+from planner.result import PlanResult, succeed
+from planner.seeds import smoothed_reference
+from planner.settings import PlanSettings, PlanTask
+from planner.smooth_ocp import OcpSolution, SmoothOcp, quintic_chain
+from planner.tighten import certify_and_tighten, homotopy
+from planner.verify import Check, verify
+
+__all__ = ["OCP_ROUNDS", "OCP_U_MARGIN", "OCP_Z_MARGIN", "G2Search", "ocp_solve",
+           "plan_g2_hybrid"]
+
+OCP_Z_MARGIN = 2e-4
+"""The smooth OCP bounds κ·R_min by ``1 - OCP_Z_MARGIN``: room for the quintic fit's error."""
+OCP_U_MARGIN = 1e-3
+"""... and (dκ/ds)/σ_max by ``1 - OCP_U_MARGIN``."""
+OCP_ROUNDS = 3
+"""Certificates per OCP solution (each failed one tightens the bounds and re-solves)."""
+_MAX_SPAN = 24
+"""Longest piece of the first chain (OCP intervals); halved in every tightening round."""
+
+
+def _min_length(lower: float) -> float:
+    # the Dubins bound keeps IPOPT's early iterates from collapsing the path
+    return lower * (1 - 1e-6)
+
+
+def ocp_solve(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, path: DubinsPath,
+              lower: float) -> tuple[OcpSolution, int]:
+    """Solve the smooth OCP from a Dubins seed; on failure retry by sharpness homotopy."""
+    sigma = task.sharpness_per_m2
+    sample, total = smoothed_reference(path, task.start_curvature, sigma)
+    w0 = ocp.initial_guess(sample, total, task, sigma)
+    z_max, u_max = 1.0 - OCP_Z_MARGIN, 1.0 - OCP_U_MARGIN
+
+    def at(w: np.ndarray, sig: float) -> OcpSolution:
+        return ocp.solve(w, task, settings.weights, sig, z_max, u_max, _min_length(lower))
+
+    sol = at(w0, sigma)
+    # a loose sharpness bound helps IPOPT converge, not a word that has no smooth neighbour
+    # (near a discontinuity of the Dubins distance even a much looser σ_max stays infeasible)
+    if sol.solver_success or "Infeasible" in sol.return_status:
+        return sol, sol.iterations
+    again, its = homotopy(at, w0, sigma)
+    return again, sol.iterations + its
+
+
+@dataclass
+class _Bounds:
+    """The OCP's scaled curvature and sharpness bounds, tightened by certified shortfalls."""
+
+    ocp: SmoothOcp
+    task: PlanTask
+    settings: PlanSettings
+    lower: float
+    z_max: float = 1.0 - OCP_Z_MARGIN
+    u_max: float = 1.0 - OCP_U_MARGIN
+
+    def resolve(self, cur: OcpSolution, check: Check, _round: int) -> OcpSolution:
+        """Widen the fit's margins by the shortfall, then re-solve warm."""
+        sigma = self.task.sharpness_per_m2
+        if "curvature" in check.failed and check.radius > 0:
+            self.z_max *= min(check.radius / self.task.min_radius_m, 1.0) * (1.0 - OCP_Z_MARGIN)
+        if "sharpness" in check.failed and math.isfinite(check.rate):
+            self.u_max *= min(sigma / check.rate, 1.0) * (1.0 - OCP_U_MARGIN)
+        return self.ocp.solve(cur.x, self.task, self.settings.weights, sigma, self.z_max,
+                              self.u_max, _min_length(self.lower))
+
+
+@dataclass
+class G2Search:
+    """What the g2 search found: the certified plan (or None), the best OCP solution (the
+    fallback NLP's seed) and the IPOPT iterations spent."""
+
+    result: PlanResult | None = None
+    best: OcpSolution | None = None
+    iterations: int = 0
+
+    def add(self, sol: OcpSolution, iterations: int) -> OcpSolution | None:
+        """Count a word's solve; keep it (and the best) when IPOPT succeeded."""
+        self.iterations += iterations
+        if not sol.solver_success:
+            return None
+        if self.best is None or sol.objective < self.best.objective:
+            self.best = sol
+        return sol
+
+
+def _certify(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, sol: OcpSolution,
+             lower: float, word: str, search: G2Search, t0: float) -> PlanResult | None:
+    """Chain, certify and tighten one OCP solution; the plan when a chain passes."""
+    sigma = task.sharpness_per_m2
+    bounds = _Bounds(ocp, task, settings, lower)
+    out = certify_and_tighten(
+        sol, OCP_ROUNDS,
+        build=lambda cur, r: quintic_chain(cur, task, sigma, max_span=_MAX_SPAN >> r),
+        check=lambda curve: verify(curve, task, "g2", sigma, lower),
+        resolve=bounds.resolve)
+    search.iterations += out.iterations
+    if not out.passed:
+        return None
+    return succeed(task, settings, out.solution.return_status, out.curve, out.check, lower,
+                   search.iterations, word, t0)
+
+
+def plan_g2_hybrid(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings,
+                   paths: list[DubinsPath], lower: float, t0: float) -> G2Search:
+    """Solve the first ``settings.starts`` words, certify the best two, then the rest in turn."""
+    search = G2Search()
+    word = paths[0].word
+    first = [s for s in (search.add(*ocp_solve(ocp, task, settings, p, lower))
+                         for p in paths[: settings.starts]) if s is not None]
+    for sol in sorted(first, key=lambda o: o.objective)[:2]:
+        search.result = _certify(ocp, task, settings, sol, lower, word, search, t0)
+        if search.result is not None:
+            return search
+    for path in paths[settings.starts:]:
+        more = search.add(*ocp_solve(ocp, task, settings, path, lower))
+        if more is not None:
+            search.result = _certify(ocp, task, settings, more, lower, word, search, t0)
+            if search.result is not None:
+                return search
+    return search

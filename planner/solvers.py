@@ -1,0 +1,45 @@
+"""The built NLPs and OCPs of a :class:`planner.Planner`: each built once per shape key.
+
+A CasADi ``nlpsol`` is expensive to build and cheap to call, so every problem class takes its
+build-time sizes and options in its constructor and the task at solve time (parameters and
+bounds). :class:`SolverStore` keys each built object by its class and those constructor
+arguments, builds it on first use and counts the builds (``built``), which is what tests read
+to check reuse.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+__all__ = ["SolverStore"]
+
+T = TypeVar("T")
+
+
+def _plain(value: Any) -> Any:
+    return dict(value) if isinstance(value, Mapping) else str(value)
+
+
+class SolverStore:
+    """Built problems keyed by ``(class, constructor arguments)``."""
+
+    def __init__(self) -> None:
+        self._built: dict[tuple[type, str], Any] = {}
+        self.built: Counter[str] = Counter()
+        """Builds per class name (e.g. ``built["SmoothOcp"]``)."""
+
+    def get(self, cls: type[T], *args: Any, **kwargs: Any) -> T:
+        """The ``cls(*args, **kwargs)`` built earlier with equal arguments, else a new one."""
+        key = (cls, json.dumps([args, kwargs], sort_keys=True, default=_plain))
+        obj = self._built.get(key)
+        if obj is None:
+            obj = cls(*args, **kwargs)
+            self._built[key] = obj
+            self.built[cls.__name__] += 1
+        return obj
+
+    def __len__(self) -> int:
+        return len(self._built)
