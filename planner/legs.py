@@ -142,7 +142,7 @@ def arc_parameters(curve: PiecewiseBezier, s: np.ndarray) -> tuple[np.ndarray, f
 
     Each piece's arc length is tabulated by 16-point Gauss–Legendre on 64 cells (exact to
     rounding for these smooth speeds) and inverted with the cubic Hermite interpolant of
-    s(t) through the table and the speeds (its error is ~1e-9 m on a cell), by Newton.
+    s(t) through the table and the speeds (fourth order in the cell size), by Newton.
     """
     cells = 64
     grid = np.linspace(0.0, 1.0, cells + 1)

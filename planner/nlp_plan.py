@@ -19,7 +19,7 @@ import numpy as np
 from planner.curves import Curve
 from planner.diagnose import diagnose, loop_verdict
 from planner.dubins import DubinsPath
-from planner.problem import PlanningProblem, SolveOutcome
+from planner.problem import NlpSolution, PlanningProblem
 from planner.result import PlanResult, fail, succeed
 from planner.seeds import nlp_seed, perturbations
 from planner.settings import PlanSettings, PlanTask
@@ -59,7 +59,7 @@ class _Nlp:
                                     sigma=sigma, speed_floor=self.vfloor)
 
     def solve(self, x0: np.ndarray, p: np.ndarray,
-              prob: PlanningProblem | None = None) -> SolveOutcome:
+              prob: PlanningProblem | None = None) -> NlpSolution:
         """One IPOPT run of ``prob`` (default: this problem)."""
         return (prob or self.prob).solve(x0, p, self.task, self.vfloor)
 
@@ -77,11 +77,11 @@ class _Tightening:
         self.r_cur, self.s_cur = self.nlp.r_nlp, self.nlp.sigma
         self.pp = self.nlp.p
 
-    def curve(self, cur: SolveOutcome, _round: int) -> Curve:
+    def curve(self, cur: NlpSolution, _round: int) -> Curve:
         """The curve of ``cur`` under the problem and parameters it was solved with."""
         return self.solver.curve(cur.x, self.pp)
 
-    def resolve(self, cur: SolveOutcome, check: Check, round_: int) -> SolveOutcome:
+    def resolve(self, cur: NlpSolution, check: Check, round_: int) -> NlpSolution:
         """Tighten by the shortfall ``check`` measured, then re-solve warm."""
         sigma, r_min = self.nlp.sigma, self.nlp.task.min_radius_m
         if round_ == 0:  # same variables on a grid twice as fine, warm
@@ -109,7 +109,7 @@ def _seeds(nlp: _Nlp, paths: list[DubinsPath], ocp_seed: OcpSolution | None,
     return seeds
 
 
-def _solve_starts(nlp: _Nlp, seeds: list[np.ndarray]) -> tuple[list[SolveOutcome], int]:
+def _solve_starts(nlp: _Nlp, seeds: list[np.ndarray]) -> tuple[list[NlpSolution], int]:
     """Every start; a g2 start that fails is retried by sharpness homotopy."""
     outcomes, iterations = [], 0
     for x0 in seeds:
@@ -123,7 +123,7 @@ def _solve_starts(nlp: _Nlp, seeds: list[np.ndarray]) -> tuple[list[SolveOutcome
     return outcomes, iterations
 
 
-def _no_solution(nlp: _Nlp, outcomes: list[SolveOutcome], x0: np.ndarray, lower: float,
+def _no_solution(nlp: _Nlp, outcomes: list[NlpSolution], x0: np.ndarray, lower: float,
                  iterations: int, word: str, t0: float) -> PlanResult:
     """No start converged: an iteration limit, or a diagnosed infeasibility."""
     task, settings = nlp.task, nlp.settings
@@ -143,7 +143,7 @@ def _no_solution(nlp: _Nlp, outcomes: list[SolveOutcome], x0: np.ndarray, lower:
                 lower, best.return_status, iterations, word)
 
 
-def _verdict(nlp: _Nlp, out: Tightened[SolveOutcome], lower: float, iterations: int,
+def _verdict(nlp: _Nlp, out: Tightened[NlpSolution], lower: float, iterations: int,
              word: str, t0: float) -> PlanResult:
     """A certified curve: the plan, unless it is a distant g1 local optimum of a loop."""
     task, settings = nlp.task, nlp.settings
@@ -167,7 +167,7 @@ def plan_nlp(planner: Planner, task: PlanTask, paths: list[DubinsPath], lower: f
     iterations += its
     good = sorted((o for o in outcomes if o.solver_success), key=lambda o: o.objective)
     fine = planner.problem(2 * settings.grid_per_segment)
-    last: Tightened[SolveOutcome] | None = None
+    last: Tightened[NlpSolution] | None = None
     for out in good[:3]:
         tight = _Tightening(nlp, fine)
         last = certify_and_tighten(

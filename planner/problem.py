@@ -78,8 +78,8 @@ __all__ = [
     "G2_PIECES",
     "PARAMETER_NAMES",
     "ConstraintGroup",
+    "NlpSolution",
     "PlanningProblem",
-    "SolveOutcome",
 ]
 
 G2_PIECES = 6
@@ -122,8 +122,9 @@ class _Var:
 
 
 @dataclass(frozen=True)
-class SolveOutcome:
-    """One IPOPT run: the raw result, before any verification."""
+class NlpSolution:
+    """One solve of the control-point NLP, before any verification (a ``*Solution``: the
+    optimiser's raw answer; a ``*Result`` is verified)."""
 
     x: np.ndarray
     """Decision variables at the end of the run."""
@@ -476,7 +477,7 @@ class PlanningProblem:
         p: np.ndarray,
         task: PlanTask,
         speed_floor: float,
-    ) -> SolveOutcome:
+    ) -> NlpSolution:
         """One IPOPT run from ``x0`` with parameters ``p``."""
         lbx, ubx = self.bounds(task, speed_floor)
         lbg, ubg = self.g_bounds(task)
@@ -494,7 +495,7 @@ class PlanningProblem:
             viol[grp.name] = float(max(0.0, np.nanmax(over))) if gg.size else 0.0
             if not np.all(np.isfinite(gg)):
                 viol[grp.name] = math.inf
-        return SolveOutcome(
+        return NlpSolution(
             x=x,
             objective=float(sol["f"]),
             return_status=str(stats.get("return_status", "unknown")),
