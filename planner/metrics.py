@@ -19,6 +19,7 @@ bounds until the upper bound is within ``rel_tol`` of a curvature actually attai
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from itertools import pairwise
 from math import comb
 from typing import Any
@@ -72,14 +73,19 @@ def _hodograph(pts: np.ndarray) -> np.ndarray:
     return n * np.diff(pts, axis=0)
 
 
+@lru_cache(maxsize=64)
+def _binomials(n: int) -> np.ndarray:
+    return np.array([comb(n, q) for q in range(n + 1)], dtype=float)
+
+
 def _bern_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Exact Bernstein coefficients of the product of two Bernstein polynomials."""
+    """Exact Bernstein coefficients of the product of two Bernstein polynomials.
+
+    ``c_q = Σ_{i+j=q} C(m,i)·C(k,j)·a_i·b_j / C(m+k,q)``: a convolution of the binomially
+    weighted coefficients (the rounding margin of the certificates covers any summation order).
+    """
     m, k = a.size - 1, b.size - 1
-    out = np.zeros(m + k + 1)
-    for i in range(m + 1):
-        for j in range(k + 1):
-            out[i + j] += comb(m, i) * comb(k, j) * a[i] * b[j]
-    return out / np.array([comb(m + k, q) for q in range(m + k + 1)], dtype=float)
+    return np.convolve(_binomials(m) * a, _binomials(k) * b) / _binomials(m + k)
 
 
 def _bern_derivative(c: np.ndarray) -> np.ndarray:
