@@ -175,15 +175,22 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]
 def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     """A complete hybrid/g2 plan() beside one solve of its arc-length OCP, interleaved in the
     same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
-    first start: in the start's frame, from the Dubins word of the bound, smoothed."""
+    first start: in the start's frame, from the Dubins word of the bound, smoothed. The last
+    columns say where the plan's time goes, each measured alone in the same run: the OCP
+    solves of all starts, the quintic chain of the first solution, and its certificate."""
     from dataclasses import replace
 
     from planner.dubins import dubins_lower_bound
     from planner.g2_plan import ocp_solve
+    from planner.plan import _dubins_paths
+    from planner.smooth_ocp import quintic_chain
+    from planner.verify import verify
 
     settings = PlanSettings()
+    planner = planner_for(settings)
     print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
-    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} target <= 1.2")
+    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'starts ms':>9} "
+          f"{'chain ms':>8} {'cert ms':>7}  target <= 1.2")
     for h in headings:
         task = PlanTask.paper(h)
         local = replace(task, start_xy=(0.0, 0.0), goal_xy=(task.goal_xy[0] - task.start_xy[0],
@@ -191,18 +198,30 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
         bound = dubins_lower_bound(local.start_xy, local.start_heading_rad, local.goal_xy,
                                    local.goal_heading_rad, local.heading_tolerance_rad,
                                    local.min_radius_m)
+        words = _dubins_paths(local)[: settings.starts]
         plan(task, settings)  # build and warm both problems
-        t_ocp, t_plan = [], []
+        t_ocp, t_plan, t_starts, t_chain, t_cert = [], [], [], [], []
         for _ in range(repeats):
             t = time.perf_counter()
-            sol, _ = ocp_solve(planner_for(settings).smooth_ocp(), local, settings, bound,
-                               bound.total_length)
+            sol, _ = ocp_solve(planner.smooth_ocp(), local, settings, bound, bound.total_length)
             t_ocp.append(time.perf_counter() - t)
             t = time.perf_counter()
             plan(task, settings)
             t_plan.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            for word in words:
+                ocp_solve(planner.smooth_ocp(), local, settings, word, bound.total_length)
+            t_starts.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            chain = quintic_chain(sol, local, local.sharpness_per_m2)
+            t_chain.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            verify(chain, local, "g2", local.sharpness_per_m2, bound.total_length)
+            t_cert.append(time.perf_counter() - t)
         o, q = statistics.median(t_ocp), statistics.median(t_plan)
-        print(f"{h:>3} {1e3 * o:7.1f} {1e3 * q:8.1f} {q / o:6.1f} "
+        parts = [1e3 * statistics.median(x) for x in (t_starts, t_chain, t_cert)]
+        print(f"{h:>3} {1e3 * o:7.1f} {1e3 * q:8.1f} {q / o:6.1f} {parts[0]:9.1f} "
+              f"{parts[1]:8.1f} {parts[2]:7.1f}  "
               f"{'ok' if q <= 1.2 * o and sol.solver_success else 'MISS'}")
 
 
