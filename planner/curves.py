@@ -277,6 +277,7 @@ class PiecewiseBezier(_Length):
             if not isinstance(s, Bezier):
                 raise TypeError(f"segment {i} is {type(s).__name__}, expected Bezier")
         self.segments: list[Bezier] = segs
+        self._symbolic = any(s.is_symbolic for s in segs)
 
     def __repr__(self) -> str:
         degs = ", ".join(str(s.degree) for s in self.segments)
@@ -299,7 +300,8 @@ class PiecewiseBezier(_Length):
 
     @property
     def is_symbolic(self) -> bool:
-        return any(s.is_symbolic for s in self.segments)
+        """True when any segment's control points are CasADi symbols."""
+        return self._symbolic
 
     @property
     def joints(self) -> Any:

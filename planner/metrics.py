@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.curves import Curve, PiecewiseBezier, bernstein_matrix
+from planner.curves import Bezier, BSpline, Curve, PiecewiseBezier, bernstein_matrix
 from planner.geometry import curvature_terms
 
 __all__ = [
@@ -52,10 +52,13 @@ __all__ = [
 
 # --------------------------------------------------------------------------- helpers
 
+_FAMILIES = (Bezier, PiecewiseBezier, BSpline)
+"""The families of :mod:`planner.curves` (checked first: a protocol check is slower)."""
+
 
 def pieces(curve: Curve) -> list[np.ndarray]:
     """Numeric control points ``(n + 1, 2)`` of each polynomial piece of ``curve``."""
-    if not isinstance(curve, Curve):
+    if not isinstance(curve, _FAMILIES) and not isinstance(curve, Curve):
         raise TypeError(f"expected a Curve (planner.curves: point, derivative, to_bezier, "
                         f"length), got {type(curve).__name__}")
     pw = curve.to_bezier()
@@ -66,33 +69,9 @@ def pieces(curve: Curve) -> list[np.ndarray]:
     return [np.asarray(s.control_points, dtype=float) for s in pw.segments]
 
 
-def _hodograph(pts: np.ndarray) -> np.ndarray:
-    n = pts.shape[0] - 1
-    if n == 0:
-        return np.zeros((1, 2))
-    return n * np.diff(pts, axis=0)
-
-
 @lru_cache(maxsize=64)
 def _binomials(n: int) -> np.ndarray:
     return np.array([comb(n, q) for q in range(n + 1)], dtype=float)
-
-
-def _bern_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Exact Bernstein coefficients of the product of two Bernstein polynomials.
-
-    ``c_q = Σ_{i+j=q} C(m,i)·C(k,j)·a_i·b_j / C(m+k,q)``: a convolution of the binomially
-    weighted coefficients (the rounding margin of the certificates covers any summation order).
-    """
-    m, k = a.size - 1, b.size - 1
-    return np.convolve(_binomials(m) * a, _binomials(k) * b) / _binomials(m + k)
-
-
-def _bern_derivative(c: np.ndarray) -> np.ndarray:
-    m = c.size - 1
-    if m == 0:
-        return np.zeros(1)
-    return m * np.diff(c)
 
 
 def _bern_elevate(c: np.ndarray, degree: int) -> np.ndarray:
@@ -105,6 +84,23 @@ def _bern_elevate(c: np.ndarray, degree: int) -> np.ndarray:
     return c
 
 
+def _bern_product_batch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`_bern_product` row by row for ``(P, m + 1)`` and ``(P, k + 1)`` coefficients."""
+    m, k = a.shape[1] - 1, b.shape[1] - 1
+    wa, wb = a * _binomials(m), b * _binomials(k)
+    out = np.zeros((a.shape[0], m + k + 1))
+    for i in range(m + 1):
+        out[:, i:i + k + 1] += wa[:, i:i + 1] * wb
+    return out / _binomials(m + k)
+
+
+def _hodograph_batch(pts: np.ndarray) -> np.ndarray:
+    n = pts.shape[1] - 1
+    if n == 0:
+        return np.zeros((pts.shape[0], 1, 2))
+    return n * np.diff(pts, axis=1)
+
+
 def _curvature_polys(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Bernstein coefficients of ``N = x'y'' - y'x''`` and ``D = |r'|^2`` on ``t in [0, 1]``.
 
@@ -115,28 +111,67 @@ def _curvature_polys(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     are correctly rounded, ``fl(a - b) = (a - b)(1 + δ)`` with ``|δ| <= eps/2``, so each
     hodograph coefficient is within ``eps·|h|`` of the exact one — an error relative to the
     *difference*, not to the coordinates. (Bounding it by ``|P[i+1]| + |P[i]|`` instead is
-    also rigorous but inflates the margin by ``(coordinates / piece size)^k``: for a 1 m piece
-    50 m from the origin the certified ``|dκ/ds|`` came out tens of times too large.) The
+    also rigorous but inflates the margin by ``(coordinates / piece size)^k``, which for a
+    short piece far from the origin makes the certified ``|dκ/ds|`` far too large.) The
     control points themselves are exact: they *define* the certified curve.
+
+    ``pts`` is one piece ``(n + 1, 2)`` or a batch of pieces of one degree ``(P, n + 1, 2)``
+    (then every output has a leading axis P).
     """
-    n = pts.shape[0] - 1
-    h1 = _hodograph(pts)
-    h1m = np.abs(h1) if n >= 1 else np.zeros((1, 2))
-    if h1.shape[0] > 1:
-        h2 = _hodograph(h1)
-        h2m = (n - 1) * (h1m[1:] + h1m[:-1])
+    if pts.ndim == 2:
+        return tuple(c[0] for c in _curvature_polys(pts[None]))
+    n = pts.shape[1] - 1
+    h1 = _hodograph_batch(pts)
+    h1m = np.abs(h1) if n >= 1 else np.zeros_like(h1)
+    if h1.shape[1] > 1:
+        h2 = _hodograph_batch(h1)
+        h2m = (n - 1) * (h1m[:, 1:] + h1m[:, :-1])
     else:
-        h2 = h2m = np.zeros((1, 2))
-    num = _bern_product(h1[:, 0], h2[:, 1]) - _bern_product(h1[:, 1], h2[:, 0])
-    num_m = _bern_product(h1m[:, 0], h2m[:, 1]) + _bern_product(h1m[:, 1], h2m[:, 0])
-    den = _bern_product(h1[:, 0], h1[:, 0]) + _bern_product(h1[:, 1], h1[:, 1])
-    den_m = _bern_product(h1m[:, 0], h1m[:, 0]) + _bern_product(h1m[:, 1], h1m[:, 1])
+        h2 = h2m = np.zeros_like(h1)
+    prod = _bern_product_batch
+    num = prod(h1[..., 0], h2[..., 1]) - prod(h1[..., 1], h2[..., 0])
+    num_m = prod(h1m[..., 0], h2m[..., 1]) + prod(h1m[..., 1], h2m[..., 0])
+    den = prod(h1[..., 0], h1[..., 0]) + prod(h1[..., 1], h1[..., 1])
+    den_m = prod(h1m[..., 0], h1m[..., 0]) + prod(h1m[..., 1], h1m[..., 1])
     return num, den, num_m, den_m
 
 
-def _mag_derivative(c: np.ndarray) -> np.ndarray:
-    m = c.size - 1
-    return np.zeros(1) if m == 0 else m * (c[1:] + c[:-1])
+def _derivative(c: np.ndarray, magnitude: bool = False) -> np.ndarray:
+    """Bernstein coefficients ``(P, m)`` of the derivative of each row of ``c`` ``(P, m + 1)``;
+    with ``magnitude`` the same on magnitudes (sums instead of differences)."""
+    m = c.shape[1] - 1
+    if m == 0:
+        return np.zeros((c.shape[0], 1))
+    return m * (c[:, 1:] + c[:, :-1] if magnitude else np.diff(c, axis=1))
+
+
+def _by_degree(ps: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Pieces grouped by degree: ``(indices, stacked control points)`` per degree."""
+    degrees = np.array([p.shape[0] for p in ps])
+    return [(idx, np.stack([ps[i] for i in idx]))
+            for idx in (np.flatnonzero(degrees == d) for d in np.unique(degrees))]
+
+
+def _piece_polys(ps: list[np.ndarray], rate: bool) -> tuple[list[np.ndarray], list[np.ndarray],
+                                                            np.ndarray, np.ndarray]:
+    """Per piece, in order: the certified ratio's numerator and denominator and their
+    rounding bounds — ``N`` and ``D`` (``rate=False``: κ = N / D^1.5) or
+    ``N'D − 1.5 N D'`` and ``D`` (``rate=True``: dκ/ds = (N'D − 1.5 N D') / D^3)."""
+    nums: list[np.ndarray] = [np.zeros(1)] * len(ps)
+    dens: list[np.ndarray] = [np.zeros(1)] * len(ps)
+    num_err, den_err = np.zeros(len(ps)), np.zeros(len(ps))
+    for idx, pts in _by_degree(ps):
+        n, d, nm, dm = _curvature_polys(pts)
+        if rate:
+            dn, dd, dnm, ddm = _derivative(n), _derivative(d), _derivative(nm, True), \
+                _derivative(dm, True)
+            n = _bern_product_batch(dn, d) - 1.5 * _bern_product_batch(n, dd)
+            nm = _bern_product_batch(dnm, dm) + 1.5 * _bern_product_batch(nm, ddm)
+        for row, i in enumerate(idx):
+            nums[i], dens[i] = n[row], d[row]
+        num_err[idx] = _ROUNDING * nm.max(axis=1)
+        den_err[idx] = _ROUNDING * dm.max(axis=1)
+    return nums, dens, num_err, den_err
 
 
 # Rounding margin, in units of machine epsilon times a coefficient's magnitude: covers the
@@ -336,16 +371,8 @@ def certified_min_radius(curve: Curve, rel_tol: float = 1e-3,
     floor = _STRAIGHT / _extent(ps)
     if at_least is not None and at_least > 0.0:
         floor = max(floor, 1.0 / at_least)
-    polys = [_curvature_polys(p) for p in ps]
-    b = _certify_ratio(
-        [q[0] for q in polys],
-        [q[1] for q in polys],
-        np.array([_ROUNDING * q[2].max() for q in polys]),
-        np.array([_ROUNDING * q[3].max() for q in polys]),
-        1.5,
-        rel_tol,
-        floor,
-    )
+    nums, dens, num_err, den_err = _piece_polys(ps, rate=False)
+    b = _certify_ratio(nums, dens, num_err, den_err, 1.5, rel_tol, floor)
     if b.cusp:
         return CertifiedRadius(0.0, 0.0, b.at_u, True)
     lower = np.inf if b.upper == 0.0 else 1.0 / b.upper
@@ -366,18 +393,8 @@ def certified_max_curvature_rate(curve: Curve, rel_tol: float = 1e-3,
     floor = _STRAIGHT / _extent(ps) ** 2
     if at_most is not None:
         floor = max(floor, at_most)
-    nums, dens, num_err, den_err = [], [], [], []
-    for p in ps:
-        n, d, nm, dm = _curvature_polys(p)
-        m = _bern_product(_bern_derivative(n), d) - 1.5 * _bern_product(n, _bern_derivative(d))
-        mm = _bern_product(_mag_derivative(nm), dm) + 1.5 * _bern_product(nm, _mag_derivative(dm))
-        nums.append(m)
-        dens.append(d)
-        num_err.append(_ROUNDING * mm.max())
-        den_err.append(_ROUNDING * dm.max())
-    b = _certify_ratio(
-        nums, dens, np.array(num_err), np.array(den_err), 3.0, rel_tol, floor
-    )
+    nums, dens, num_err, den_err = _piece_polys(ps, rate=True)
+    b = _certify_ratio(nums, dens, num_err, den_err, 3.0, rel_tol, floor)
     if b.cusp:
         return CertifiedRate(np.inf, np.inf, b.at_u, True)
     return CertifiedRate(float(b.upper), float(b.lower), b.at_u, False)
@@ -388,12 +405,14 @@ def certified_max_curvature_rate(curve: Curve, rel_tol: float = 1e-3,
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
 
-def _gl(hod: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """16-point Gauss–Legendre of the speed of hodograph ``hod`` on each ``[a_i, b_i]``."""
+def _gl(hod: np.ndarray, piece: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """16-point Gauss–Legendre of the speed of hodograph ``hod[piece_i]`` on each
+    ``[a_i, b_i]`` (``hod``: ``(P, n, 2)``, one row per piece of one degree)."""
     half = 0.5 * (b - a)
     t = (0.5 * (a + b))[:, None] + half[:, None] * _GL_X[None, :]
-    v = bernstein_matrix(hod.shape[0] - 1, t.reshape(-1)) @ hod
-    speed = np.hypot(v[:, 0], v[:, 1]).reshape(t.shape)
+    basis = bernstein_matrix(hod.shape[1] - 1, t.reshape(-1)).reshape(*t.shape, -1)
+    v = np.einsum("ikj,ijd->ikd", basis, hod[piece])
+    speed = np.hypot(v[..., 0], v[..., 1])
     return half * (speed @ _GL_W)
 
 
@@ -402,25 +421,28 @@ def length(curve: Curve, rtol: float = 1e-9) -> float:
 
     An interval is accepted when the 16-point rule on it and on its two halves agree to
     ``rtol`` (relative); the speed is smooth on each piece except near a cusp, where the
-    bisection refines locally.
+    bisection refines locally. Pieces of one degree are integrated together.
     """
     if not (np.isfinite(rtol) and rtol > 0):
         raise ValueError(f"rtol must be positive, got {rtol}")
     total = 0.0
-    for pts in pieces(curve):
-        hod = _hodograph(pts)
-        if not np.any(hod):
+    for _, pts in _by_degree(pieces(curve)):
+        hod = _hodograph_batch(pts)
+        hod = hod[np.any(hod != 0.0, axis=(1, 2))]
+        if hod.shape[0] == 0:
             continue
-        a, b = np.zeros(1), np.ones(1)
-        floor = 1e-15 * float(np.abs(hod).max())
+        floor = 1e-15 * np.abs(hod).max(axis=(1, 2))
+        piece = np.arange(hod.shape[0])
+        a, b = np.zeros(piece.size), np.ones(piece.size)
         for level in range(50):
             m = 0.5 * (a + b)
-            whole = _gl(hod, a, b)
-            halves = _gl(hod, a, m) + _gl(hod, m, b)
-            ok = np.abs(halves - whole) <= rtol * np.abs(halves) + floor * (b - a)
+            whole = _gl(hod, piece, a, b)
+            halves = _gl(hod, piece, a, m) + _gl(hod, piece, m, b)
+            ok = np.abs(halves - whole) <= rtol * np.abs(halves) + floor[piece] * (b - a)
             if level == 49:
                 ok[:] = True
             total += float(halves[ok].sum())
+            piece = np.concatenate([piece[~ok], piece[~ok]])
             a, b = np.concatenate([a[~ok], m[~ok]]), np.concatenate([m[~ok], b[~ok]])
             if a.size == 0:
                 break
@@ -515,37 +537,42 @@ def end_heading_deg(curve: Curve) -> float:
 # --------------------------------------------------------------------------- joints
 
 
-def _signed_end_curvature(pts: np.ndarray, at_start: bool) -> float:
-    n, d, _, _ = _curvature_polys(pts)
-    i = 0 if at_start else -1
-    if d[i] <= 0.0:
-        return float("nan")
-    return float(n[i] / d[i] ** 1.5)
-
-
 def joint_gaps(curve: Curve) -> np.ndarray:
     """Distance (m) between the end of each piece and the start of the next (C0 check)."""
     ps = pieces(curve)
-    return np.array([np.hypot(*(b[0] - a[-1])) for a, b in pairwise(ps)])
+    gaps = np.array([b[0] - a[-1] for a, b in pairwise(ps)]).reshape(-1, 2)
+    return np.hypot(gaps[:, 0], gaps[:, 1])
 
 
 def joint_curvature_jumps(curve: Curve) -> np.ndarray:
     """``|Δκ|`` (1/m) at each joint; ``nan`` where a side has zero speed."""
     ps = pieces(curve)
-    return np.array(
-        [
-            abs(_signed_end_curvature(b, True) - _signed_end_curvature(a, False))
-            for a, b in pairwise(ps)
-        ]
-    )
+    starts, ends = np.empty(len(ps)), np.empty(len(ps))
+    for idx, pts in _by_degree(ps):
+        n, d, _, _ = _curvature_polys(pts)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            starts[idx] = np.where(d[:, 0] > 0.0, n[:, 0] / d[:, 0] ** 1.5, np.nan)
+            ends[idx] = np.where(d[:, -1] > 0.0, n[:, -1] / d[:, -1] ** 1.5, np.nan)
+    return np.abs(starts[1:] - ends[:-1])
 
 
 def joint_tangent_angles(curve: Curve) -> np.ndarray:
     """Angle (rad, in ``[0, π]``) between the tangents either side of each joint (G1 check)."""
     ps = pieces(curve)
-    out = []
-    for a, b in pairwise(ps):
-        ta, tb = _end_direction(a, False), _end_direction(b, True)
-        c = np.arctan2(ta[0] * tb[1] - ta[1] * tb[0], ta @ tb)
-        out.append(abs(float(c)))
-    return np.array(out)
+    if len(ps) < 2:
+        return np.zeros(0)
+    ta = _end_directions(ps[:-1], at_start=False)
+    tb = _end_directions(ps[1:], at_start=True)
+    cross = ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]
+    return np.abs(np.arctan2(cross, np.einsum("ij,ij->i", ta, tb)))
+
+
+def _end_directions(ps: list[np.ndarray], at_start: bool) -> np.ndarray:
+    """:func:`_end_direction` of each piece ``(M, 2)``: the neighbouring control point where it
+    differs (the usual case, vectorised), else the first one that does."""
+    first = np.array([p[1] - p[0] if at_start else p[-1] - p[-2] for p in ps])
+    scale = np.array([max(1.0, float(np.abs(p).max())) for p in ps])
+    out = first.copy()
+    for i in np.flatnonzero(np.hypot(first[:, 0], first[:, 1]) <= 1e-12 * scale):
+        out[i] = _end_direction(ps[i], at_start)
+    return out
