@@ -177,13 +177,14 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
     first start: in the start's frame, from the Dubins word of the bound, smoothed. The last
     columns say where the plan's time goes, each measured alone in the same run: the OCP
-    solves of all starts, the quintic chain of the first solution, and its certificate."""
+    solves of all starts, the closed-form quintic chain of the first solution, and its
+    certificate."""
     from dataclasses import replace
 
     from planner.dubins import dubins_lower_bound
     from planner.g2_plan import ocp_solve
     from planner.plan import _dubins_paths
-    from planner.smooth_ocp import quintic_chain
+    from planner.smooth_ocp import hermite_chain
     from planner.verify import verify
 
     settings = PlanSettings()
@@ -213,7 +214,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
                 ocp_solve(planner.smooth_ocp(), local, settings, word, bound.total_length)
             t_starts.append(time.perf_counter() - t)
             t = time.perf_counter()
-            chain = quintic_chain(sol, local, local.sharpness_per_m2)
+            chain = hermite_chain(sol, local)
             t_chain.append(time.perf_counter() - t)
             t = time.perf_counter()
             verify(chain, local, "g2", local.sharpness_per_m2, bound.total_length)

@@ -20,7 +20,7 @@ from planner.dubins import DubinsPath
 from planner.result import PlanResult, succeed
 from planner.seeds import smoothed_reference
 from planner.settings import PlanSettings, PlanTask
-from planner.smooth_ocp import OcpSolution, SmoothOcp, quintic_chain
+from planner.smooth_ocp import OcpSolution, SmoothOcp, hermite_chain, quintic_chain
 from planner.tighten import certify_and_tighten, homotopy
 from planner.verify import Check, verify
 
@@ -105,8 +105,17 @@ class G2Search:
 
 def _certify(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, sol: OcpSolution,
              lower: float, word: str, search: G2Search, t0: float) -> PlanResult | None:
-    """Chain, certify and tighten one OCP solution; the plan when a chain passes."""
+    """Chain, certify and tighten one OCP solution; the plan when a chain passes.
+
+    The closed-form chain (one quintic per OCP interval) is certified first; when it falls
+    short, fitted chains of longer pieces are certified with tightening re-solves.
+    """
     sigma = task.sharpness_per_m2
+    direct = hermite_chain(sol, task)
+    check = verify(direct, task, "g2", sigma, lower)
+    if not check.failed:
+        return succeed(task, settings, sol.return_status, direct, check, lower,
+                       search.iterations, word, t0)
     bounds = _Bounds(ocp, task, settings, lower)
     out = certify_and_tighten(
         sol, OCP_ROUNDS,

@@ -59,6 +59,7 @@ __all__ = [
     "OCP_PARAMETER_NAMES",
     "OcpSolution",
     "SmoothOcp",
+    "hermite_chain",
     "quintic_chain",
 ]
 
@@ -369,6 +370,38 @@ def _fit_legs(e: _Ends, kappa: np.ndarray, start: np.ndarray, span: np.ndarray,
     return legs, r, np.nan_to_num(np.abs(kq), nan=np.inf), np.nan_to_num(np.abs(rate), nan=np.inf)
 
 
+def _exact_ends(sol: OcpSolution, task: PlanTask, end_curvature: float) -> np.ndarray:
+    """The OCP's nodes with the first and last replaced by the task's exact end conditions."""
+    nodes = sol.nodes.copy()
+    n = nodes.shape[0] - 1
+    nodes[0, :2] = task.start_xy
+    nodes[0, 2] = task.start_heading_rad
+    nodes[0, 3] = task.start_curvature
+    nodes[n, :2] = task.goal_xy
+    nodes[n, 3] = end_curvature
+    return nodes
+
+
+def hermite_chain(sol: OcpSolution, task: PlanTask, end_curvature: float = 0.0
+                  ) -> PiecewiseBezier:
+    """One G2 Hermite quintic per OCP interval, in closed form from the nodes.
+
+    The legs are all h/5 (h = L/N, the interval's arc length): then the quintic's first and
+    second derivatives at each end are those of the solution in arc length (unit tangent and
+    κ times the normal, scaled by h), so the piece follows the interval's clothoid to high
+    order in h without any fit. The chain is G2 by construction with the task's exact end
+    poses; the certificate decides whether it keeps the bounds (:func:`quintic_chain` fits
+    longer pieces when it does not).
+    """
+    nodes = _exact_ends(sol, task, end_curvature)
+    n = nodes.shape[0] - 1
+    a, b = np.arange(n), np.arange(1, n + 1)
+    ends = _Ends(nodes[a, :2], nodes[a, 2], nodes[a, 3], nodes[b, :2], nodes[b, 2],
+                 nodes[b, 3])
+    q = _hermite(ends, np.full((n, 4), sol.length_m / n / _DEG))
+    return PiecewiseBezier([Bezier(piece) for piece in q])
+
+
 def quintic_chain(sol: OcpSolution, task: PlanTask, sigma: float, max_span: int = 24,
                   max_turn_rad: float = math.radians(45.0), fidelity: float = 2e-3,
                   z_limit: float = 1.0 - 5e-5, u_limit: float = 1.0,
@@ -381,14 +414,9 @@ def quintic_chain(sol: OcpSolution, task: PlanTask, sigma: float, max_span: int 
     The first and last nodes are replaced by the task's exact poses; the chain ends with
     ``end_curvature`` (1/m; 0 for the goal, the cusp's curvature for a leg of a manoeuvre).
     """
-    nodes = sol.nodes.copy()
+    nodes = _exact_ends(sol, task, end_curvature)
     n = nodes.shape[0] - 1
     r = task.min_radius_m
-    nodes[0, :2] = task.start_xy
-    nodes[0, 2] = task.start_heading_rad
-    nodes[0, 3] = task.start_curvature
-    nodes[n, :2] = task.goal_xy
-    nodes[n, 3] = end_curvature
     h = sol.length_m / n
     kappa = nodes[:, 3]
     theta = nodes[:, 2]
