@@ -131,16 +131,30 @@ def _certify(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, sol: OcpSol
 
 def plan_g2_hybrid(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings,
                    paths: list[DubinsPath], lower: float, t0: float) -> G2Search:
-    """Solve the first ``settings.starts`` words, certify the best two, then the rest in turn."""
+    """Solve the first ``settings.starts`` words, certify the best two, then the rest in turn.
+
+    A later start is not solved when its word cannot beat what is solved: the smooth paths
+    near a Dubins word are no shorter than the word (the sharpness bound only adds length),
+    so a word whose weighted length is at least the best objective so far is deferred to
+    the fallback words, tried only if nothing certifies.
+    """
     search = G2Search()
     word = paths[0].word
-    first = [s for s in (search.add(*ocp_solve(ocp, task, settings, p, lower))
-                         for p in paths[: settings.starts]) if s is not None]
+    first: list[OcpSolution] = []
+    deferred: list[DubinsPath] = []
+    for path in paths[: settings.starts]:
+        if first and settings.weights.length * path.total_length >= min(
+                o.objective for o in first):
+            deferred.append(path)
+            continue
+        sol = search.add(*ocp_solve(ocp, task, settings, path, lower))
+        if sol is not None:
+            first.append(sol)
     for sol in sorted(first, key=lambda o: o.objective)[:2]:
         search.result = _certify(ocp, task, settings, sol, lower, word, search, t0)
         if search.result is not None:
             return search
-    for path in paths[settings.starts:]:
+    for path in deferred + paths[settings.starts:]:
         more = search.add(*ocp_solve(ocp, task, settings, path, lower))
         if more is not None:
             search.result = _certify(ocp, task, settings, more, lower, word, search, t0)
