@@ -177,8 +177,8 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
     first start: in the start's frame, from the Dubins word of the bound, smoothed. The last
     columns say where the plan's time goes, each measured alone in the same run: the OCP
-    solves of all starts, the closed-form quintic chain of the first solution, and its
-    certificate."""
+    solved from every start word (the plan skips a later word that cannot be shorter), the
+    closed-form quintic chain of the first solution, and its certificate."""
     from dataclasses import replace
 
     from planner.dubins import dubins_lower_bound
@@ -190,7 +190,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     settings = PlanSettings()
     planner = planner_for(settings)
     print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
-    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'starts ms':>9} "
+    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'all starts':>10} "
           f"{'chain ms':>8} {'cert ms':>7}  target <= 1.2")
     for h in headings:
         task = PlanTask.paper(h)
@@ -221,7 +221,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
             t_cert.append(time.perf_counter() - t)
         o, q = statistics.median(t_ocp), statistics.median(t_plan)
         parts = [1e3 * statistics.median(x) for x in (t_starts, t_chain, t_cert)]
-        print(f"{h:>3} {1e3 * o:7.1f} {1e3 * q:8.1f} {q / o:6.1f} {parts[0]:9.1f} "
+        print(f"{h:>3} {1e3 * o:7.1f} {1e3 * q:8.1f} {q / o:6.1f} {parts[0]:10.1f} "
               f"{parts[1]:8.1f} {parts[2]:7.1f}  "
               f"{'ok' if q <= 1.2 * o and sol.solver_success else 'MISS'}")
 

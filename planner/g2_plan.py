@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.curves import PiecewiseBezier
 from planner.dubins import DubinsPath
 from planner.result import PlanResult, succeed
 from planner.seeds import smoothed_reference
@@ -24,7 +25,7 @@ from planner.smooth_ocp import OcpSolution, SmoothOcp, hermite_chain, quintic_ch
 from planner.tighten import certify_and_tighten, homotopy
 from planner.verify import Check, verify
 
-__all__ = ["OCP_ROUNDS", "OCP_U_MARGIN", "OCP_Z_MARGIN", "G2Search", "ocp_solve",
+__all__ = ["OCP_ROUNDS", "OCP_U_MARGIN", "OCP_Z_MARGIN", "Frame", "G2Search", "ocp_solve",
            "plan_g2_hybrid"]
 
 OCP_Z_MARGIN = 2e-4
@@ -103,35 +104,58 @@ class G2Search:
         return sol
 
 
+@dataclass(frozen=True)
+class Frame:
+    """Where the plan is driven: the task in its own frame and the offset of the local start.
+
+    The OCP and the chain live in the local frame (start at the origin, well conditioned);
+    the certificate checks the chain moved into place against the task there, once.
+    """
+
+    task: PlanTask
+    offset: np.ndarray
+
+    def place(self, curve: PiecewiseBezier) -> PiecewiseBezier:
+        """``curve`` (local frame) in the task's frame."""
+        return curve.translated(self.offset) if self.offset.any() else curve
+
+
 def _certify(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, sol: OcpSolution,
-             lower: float, word: str, search: G2Search, t0: float) -> PlanResult | None:
-    """Chain, certify and tighten one OCP solution; the plan when a chain passes.
+             lower: float, word: str, search: G2Search, t0: float,
+             frame: Frame) -> PlanResult | None:
+    """Chain, certify and tighten one OCP solution; the plan (in place) when a chain passes.
 
     The closed-form chain (one quintic per OCP interval) is certified first; when it falls
     short, fitted chains of longer pieces are certified with tightening re-solves.
     """
     sigma = task.sharpness_per_m2
-    direct = hermite_chain(sol, task)
-    check = verify(direct, task, "g2", sigma, lower)
+    world = frame.task
+    direct = frame.place(hermite_chain(sol, task))
+    check = verify(direct, world, "g2", sigma, lower)
     if not check.failed:
-        return succeed(task, settings, sol.return_status, direct, check, lower,
+        return succeed(world, settings, sol.return_status, direct, check, lower,
                        search.iterations, word, t0)
     bounds = _Bounds(ocp, task, settings, lower)
     out = certify_and_tighten(
         sol, OCP_ROUNDS,
-        build=lambda cur, r: quintic_chain(cur, task, sigma, max_span=_MAX_SPAN >> r),
-        check=lambda curve: verify(curve, task, "g2", sigma, lower),
+        build=lambda cur, r: frame.place(quintic_chain(cur, task, sigma,
+                                                       max_span=_MAX_SPAN >> r)),
+        check=lambda curve: verify(curve, world, "g2", sigma, lower),
         resolve=bounds.resolve)
     search.iterations += out.iterations
     if not out.passed:
         return None
-    return succeed(task, settings, out.solution.return_status, out.curve, out.check, lower,
+    return succeed(world, settings, out.solution.return_status, out.curve, out.check, lower,
                    search.iterations, word, t0)
 
 
 def plan_g2_hybrid(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings,
-                   paths: list[DubinsPath], lower: float, t0: float) -> G2Search:
+                   paths: list[DubinsPath], lower: float, t0: float,
+                   frame: Frame | None = None) -> G2Search:
     """Solve the first ``settings.starts`` words, certify the best two, then the rest in turn.
+
+    ``task`` has its start at the origin; ``frame`` says where the plan is driven (default:
+    ``task`` itself), and the certified result is in that frame.
 
     A later start is not solved when its word cannot beat what is solved: the smooth paths
     near a Dubins word are no shorter than the word (the sharpness bound only adds length),
@@ -139,6 +163,7 @@ def plan_g2_hybrid(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings,
     the fallback words, tried only if nothing certifies.
     """
     search = G2Search()
+    frame = frame or Frame(task, np.zeros(2))
     word = paths[0].word
     first: list[OcpSolution] = []
     deferred: list[DubinsPath] = []
@@ -151,13 +176,14 @@ def plan_g2_hybrid(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings,
         if sol is not None:
             first.append(sol)
     for sol in sorted(first, key=lambda o: o.objective)[:2]:
-        search.result = _certify(ocp, task, settings, sol, lower, word, search, t0)
+        search.result = _certify(ocp, task, settings, sol, lower, word, search, t0, frame)
         if search.result is not None:
             return search
     for path in deferred + paths[settings.starts:]:
         more = search.add(*ocp_solve(ocp, task, settings, path, lower))
         if more is not None:
-            search.result = _certify(ocp, task, settings, more, lower, word, search, t0)
+            search.result = _certify(ocp, task, settings, more, lower, word, search, t0,
+                                         frame)
             if search.result is not None:
                 return search
     return search

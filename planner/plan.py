@@ -34,7 +34,7 @@ import numpy as np
 from planner.alley import plan_alley
 from planner.diagnose import quadratic_geometry
 from planner.dubins import DubinsPath, dubins_candidates, dubins_lower_bound
-from planner.g2_plan import plan_g2_hybrid
+from planner.g2_plan import Frame, plan_g2_hybrid
 from planner.manoeuvre import plan_manoeuvre
 from planner.nlp_plan import plan_nlp
 from planner.problem import PlanningProblem
@@ -130,30 +130,31 @@ class Planner:
         """
         t0 = time.perf_counter()
         offset = np.array(task.start_xy)
-        if not offset.any():
-            return self._plan_at_origin(task)
         local = replace(task, start_xy=(0.0, 0.0),
                         goal_xy=(task.goal_xy[0] - offset[0], task.goal_xy[1] - offset[1]))
-        res = self._plan_at_origin(local)
-        if res.curve is None:
+        res, in_place = self._plan_at_origin(local if offset.any() else task,
+                                             Frame(task, offset))
+        if in_place or not offset.any() or res.curve is None:
             return replace(res, solve_time_s=time.perf_counter() - t0)
         return _moved_back(res, res.curve.translated(offset), task, self.settings, t0)
 
-    def _plan_at_origin(self, task: PlanTask) -> PlanResult:
-        """:meth:`plan_path` for a task in any frame (best conditioned at the origin)."""
+    def _plan_at_origin(self, task: PlanTask, frame: Frame) -> tuple[PlanResult, bool]:
+        """:meth:`plan_path` for a task with its start at the origin; ``frame`` is where the
+        plan is driven. Returns the result and whether it is already certified there (the
+        g2 plan is; the others are certified in the local frame, then moved back)."""
         t0 = time.perf_counter()
         settings = self.settings
         invalid = _invalid(task, settings, t0)
         if invalid is not None:
-            return invalid
+            return invalid, False
         paths = _dubins_paths(task)
         lower = paths[0].total_length
         if settings.model != "hybrid" or settings.continuity != "g2":
-            return plan_nlp(self, task, paths, lower, t0)
-        search = plan_g2_hybrid(self.smooth_ocp(), task, settings, paths, lower, t0)
+            return plan_nlp(self, task, paths, lower, t0), False
+        search = plan_g2_hybrid(self.smooth_ocp(), task, settings, paths, lower, t0, frame)
         if search.result is not None:
-            return search.result
-        return plan_nlp(self, task, paths, lower, t0, search.best, search.iterations)
+            return search.result, True
+        return plan_nlp(self, task, paths, lower, t0, search.best, search.iterations), False
 
 
 def _invalid(task: PlanTask, settings: PlanSettings, t0: float) -> PlanResult | None:
