@@ -2,11 +2,13 @@
 
 The first ``settings.starts`` Dubins words are solved by :class:`planner.smooth_ocp.SmoothOcp`
 (from the word smoothed at the sharpness limit; a failed start is retried by sharpness
-homotopy) and the best two solutions become G2 chains of Hermite quintics, which are
-certified. If a certificate fails on curvature or sharpness only, the OCP's bounds are
-tightened by the certified shortfall and it is re-solved warm (and the chain's pieces are
-shortened). If no chain passes, the remaining words are tried in order of length: a word may
-have no smooth neighbour (with a small σ_max the answer is often a loop).
+homotopy); a later word is skipped while it cannot beat the best objective so far. The best
+two solutions become G2 chains of Hermite quintics — one per OCP interval in closed form
+first, fitted longer pieces if that one falls short — certified in the task's own frame. If a
+certificate fails on curvature or sharpness only, the OCP's bounds are tightened by the
+certified shortfall and it is re-solved warm (and the fitted pieces are shortened). If no
+chain passes, the remaining words are tried in order of length: a word may have no smooth
+neighbour (with a small σ_max the answer is often a loop).
 """
 
 from __future__ import annotations

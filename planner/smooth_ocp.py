@@ -26,17 +26,21 @@ set per solve, so tightening after a failed certificate re-solves without rebuil
 
 From the OCP to a certified curve
 ---------------------------------
-:func:`quintic_chain` turns the solution into G2 Hermite quintics (the same pieces as
-:mod:`planner.problem`'s g2 hybrid): each piece joins two OCP nodes and takes their position,
-heading and curvature exactly, so the chain is G2 by construction, starts at κ0 and ends at
-κ = 0 on the goal pose. Its four leg lengths are fitted (vectorised Levenberg–Marquardt) so that
-the quintic's curvature, as a function of its own arc length, follows the OCP's piecewise-linear
-κ(s). Pieces are grown greedily: the longest span of OCP intervals whose fit stays inside
-the bounds (sampled, with a margin) and close to the OCP's curvature is taken. Clothoid ramps,
-arcs of up to 45° and lines are each a single quintic; a bang-bang switch of the sharpness (a
-kink in κ(s)) ends a piece. :mod:`planner.plan` then certifies the chain with
-:mod:`planner.metrics`; the OCP's margins on z and u absorb the fit error, and a failed
-certificate tightens them.
+Both chains below are G2 Hermite quintics (the same pieces as :mod:`planner.problem`'s g2
+hybrid): each piece joins two OCP nodes and takes their position, heading and curvature
+exactly, so the chain is G2 by construction, starts at κ0 and ends at κ = 0 on the goal pose.
+
+:func:`hermite_chain` takes one piece per OCP interval with all four legs h/5: then each end's
+first and second derivatives are the solution's own in arc length, so the piece follows the
+interval's clothoid closely with no fit at all. It is certified first.
+
+:func:`quintic_chain` takes longer pieces: their four leg lengths are fitted (vectorised
+Levenberg–Marquardt) so that the quintic's curvature, as a function of its own arc length,
+follows the OCP's piecewise-linear κ(s). Pieces are grown greedily: the longest span of OCP
+intervals whose fit stays inside the bounds (sampled, with a margin) and close to the OCP's
+curvature is taken. Clothoid ramps, arcs of up to 45° and lines are each a single quintic; a
+bang-bang switch of the sharpness (a kink in κ(s)) ends a piece. The OCP's margins on z and u
+absorb the fit error, and a failed certificate tightens them.
 """
 
 from __future__ import annotations
