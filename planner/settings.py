@@ -229,7 +229,8 @@ class PlanSettings:
     """Objective weights (see :class:`Weights`)."""
     starts: int = 2
     """Number of starts (>= 1). hybrid/g2: the smooth optimal-control problem is solved from
-    this many Dubins words, shortest first (the rest are tried only if none certifies).
+    this many Dubins words, shortest first (a word no shorter than the best objective so
+    far is deferred; the rest are tried only if none certifies).
     Other models: the NLP starts from the shortest Dubins path, the next word, then seeded
     perturbations of the first."""
     grid_per_segment: int = 24
