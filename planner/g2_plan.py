@@ -36,6 +36,11 @@ OCP_U_MARGIN = 1e-3
 """... and (dκ/ds)/σ_max by ``1 - OCP_U_MARGIN``."""
 OCP_ROUNDS = 3
 """Certificates per OCP solution (each failed one tightens the bounds and re-solves)."""
+CLOSED_FORM_FIRST = False
+"""Certify :func:`~planner.smooth_ocp.hermite_chain` (one quintic per OCP interval, no fit)
+before the fitted chain. It follows the OCP's curvature more closely and certifies every
+paper and envelope task, but off until the yard OCP converges from the open-plane plan it
+then seeds (``tests/planner/test_yard_plan.py``, the box deep in the path)."""
 _MAX_SPAN = 24
 """Longest piece of the first chain (OCP intervals); halved in every tightening round."""
 
@@ -127,16 +132,18 @@ def _certify(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, sol: OcpSol
              frame: Frame) -> PlanResult | None:
     """Chain, certify and tighten one OCP solution; the plan (in place) when a chain passes.
 
-    The closed-form chain (one quintic per OCP interval) is certified first; when it falls
-    short, fitted chains of longer pieces are certified with tightening re-solves.
+    With :data:`CLOSED_FORM_FIRST` the closed-form chain (one quintic per OCP interval) is
+    certified first; otherwise, or when it falls short, fitted chains of longer pieces are
+    certified with tightening re-solves.
     """
     sigma = task.sharpness_per_m2
     world = frame.task
-    direct = frame.place(hermite_chain(sol, task))
-    check = verify(direct, world, "g2", sigma, lower)
-    if not check.failed:
-        return succeed(world, settings, sol.return_status, direct, check, lower,
-                       search.iterations, word, t0)
+    if CLOSED_FORM_FIRST:
+        direct = frame.place(hermite_chain(sol, task))
+        check = verify(direct, world, "g2", sigma, lower)
+        if not check.failed:
+            return succeed(world, settings, sol.return_status, direct, check, lower,
+                           search.iterations, word, t0)
     bounds = _Bounds(ocp, task, settings, lower)
     out = certify_and_tighten(
         sol, OCP_ROUNDS,
