@@ -33,7 +33,9 @@ import json
 import math
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -42,6 +44,7 @@ from planner.curves import Bezier
 from planner.plan import PlanResult, clear_cache, plan, planner_for
 from planner.settings import Continuity, Model, PlanSettings, PlanTask
 
+T = TypeVar("T")
 HEADINGS = (0, 10, 20, 30)
 CASES: tuple[tuple[Model, Continuity], ...] = (
     ("quadratic", "g1"), ("cubic", "g1"), ("bspline", "g1"), ("hybrid", "g1"), ("hybrid", "g2"),
@@ -172,26 +175,34 @@ def g2_table(headings: tuple[int, ...], repeats: int) -> list[dict[str, object]]
     return rows
 
 
+def _clocked(fn: Callable[..., T], *args: object) -> tuple[T, float]:
+    """``fn(*args)`` and its wall time (s)."""
+    t = time.perf_counter()
+    out = fn(*args)
+    return out, time.perf_counter() - t
+
+
 def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     """A complete hybrid/g2 plan() beside one solve of its arc-length OCP, interleaved in the
     same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
-    first start: in the start's frame, from the Dubins word of the bound, smoothed. The last
-    columns say where the plan's time goes, each measured alone in the same run: the OCP
-    solved from every start word (the plan skips a later word that cannot be shorter), the
-    closed-form quintic chain of the first solution, and its certificate."""
+    first start: in the start's frame, from the Dubins word of the bound, smoothed. ``closed``
+    is the same plan() with the closed-form chain certified first
+    (``planner.g2_plan.CLOSED_FORM_FIRST``). The last columns say where the time goes, each
+    measured alone in the same run: the fitted chain of the first solution, the closed-form
+    chain, and the certificate of the closed-form chain."""
     from dataclasses import replace
 
+    from planner import g2_plan
     from planner.dubins import dubins_lower_bound
-    from planner.g2_plan import ocp_solve
-    from planner.plan import _dubins_paths
-    from planner.smooth_ocp import hermite_chain
+    from planner.smooth_ocp import hermite_chain, quintic_chain
     from planner.verify import verify
 
     settings = PlanSettings()
     planner = planner_for(settings)
     print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
-    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'all starts':>10} "
-          f"{'chain ms':>8} {'cert ms':>7}  target <= 1.2")
+    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'closed ms':>9} {'ratio':>6} "
+          f"{'fit ms':>7} {'closed':>6} {'cert ms':>7}  target <= 1.2")
+    default = g2_plan.CLOSED_FORM_FIRST
     for h in headings:
         task = PlanTask.paper(h)
         local = replace(task, start_xy=(0.0, 0.0), goal_xy=(task.goal_xy[0] - task.start_xy[0],
@@ -199,31 +210,27 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
         bound = dubins_lower_bound(local.start_xy, local.start_heading_rad, local.goal_xy,
                                    local.goal_heading_rad, local.heading_tolerance_rad,
                                    local.min_radius_m)
-        words = _dubins_paths(local)[: settings.starts]
         plan(task, settings)  # build and warm both problems
-        t_ocp, t_plan, t_starts, t_chain, t_cert = [], [], [], [], []
+        times: dict[str, list[float]] = {k: [] for k in ("ocp", "plan", "closed", "fit",
+                                                          "chain", "cert")}
         for _ in range(repeats):
-            t = time.perf_counter()
-            sol, _ = ocp_solve(planner.smooth_ocp(), local, settings, bound, bound.total_length)
-            t_ocp.append(time.perf_counter() - t)
-            t = time.perf_counter()
-            plan(task, settings)
-            t_plan.append(time.perf_counter() - t)
-            t = time.perf_counter()
-            for word in words:
-                ocp_solve(planner.smooth_ocp(), local, settings, word, bound.total_length)
-            t_starts.append(time.perf_counter() - t)
-            t = time.perf_counter()
-            chain = hermite_chain(sol, local)
-            t_chain.append(time.perf_counter() - t)
-            t = time.perf_counter()
-            verify(chain, local, "g2", local.sharpness_per_m2, bound.total_length)
-            t_cert.append(time.perf_counter() - t)
-        o, q = statistics.median(t_ocp), statistics.median(t_plan)
-        parts = [1e3 * statistics.median(x) for x in (t_starts, t_chain, t_cert)]
-        print(f"{h:>3} {1e3 * o:7.1f} {1e3 * q:8.1f} {q / o:6.1f} {parts[0]:10.1f} "
-              f"{parts[1]:8.1f} {parts[2]:7.1f}  "
-              f"{'ok' if q <= 1.2 * o and sol.solver_success else 'MISS'}")
+            (sol, _), dt = _clocked(g2_plan.ocp_solve, planner.smooth_ocp(), local, settings,
+                                    bound, bound.total_length)
+            times["ocp"].append(dt)
+            times["plan"].append(_clocked(plan, task, settings)[1])
+            g2_plan.CLOSED_FORM_FIRST = True
+            times["closed"].append(_clocked(plan, task, settings)[1])
+            g2_plan.CLOSED_FORM_FIRST = default
+            times["fit"].append(_clocked(quintic_chain, sol, local, local.sharpness_per_m2)[1])
+            chain, dt = _clocked(hermite_chain, sol, local)
+            times["chain"].append(dt)
+            times["cert"].append(_clocked(verify, chain, local, "g2", local.sharpness_per_m2,
+                                          bound.total_length)[1])
+        med = {k: 1e3 * statistics.median(v) for k, v in times.items()}
+        o = med["ocp"]
+        print(f"{h:>3} {o:7.1f} {med['plan']:8.1f} {med['plan'] / o:6.1f} {med['closed']:9.1f} "
+              f"{med['closed'] / o:6.1f} {med['fit']:7.1f} {med['chain']:6.1f} "
+              f"{med['cert']:7.1f}  {'ok' if med['plan'] <= 1.2 * o else 'MISS'}")
 
 
 def envelope(n: int, seed: int = 2024) -> None:

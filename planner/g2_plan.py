@@ -3,8 +3,8 @@
 The first ``settings.starts`` Dubins words are solved by :class:`planner.smooth_ocp.SmoothOcp`
 (from the word smoothed at the sharpness limit; a failed start is retried by sharpness
 homotopy); a later word is skipped while it cannot beat the best objective so far. The best
-two solutions become G2 chains of Hermite quintics — one per OCP interval in closed form
-first, fitted longer pieces if that one falls short — certified in the task's own frame. If a
+two solutions become G2 chains of Hermite quintics with fitted legs (or first one per OCP
+interval in closed form, with :data:`CLOSED_FORM_FIRST`), certified in the task's own frame. If a
 certificate fails on curvature or sharpness only, the OCP's bounds are tightened by the
 certified shortfall and it is re-solved warm (and the fitted pieces are shortened). If no
 chain passes, the remaining words are tried in order of length: a word may have no smooth

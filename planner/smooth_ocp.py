@@ -32,7 +32,8 @@ exactly, so the chain is G2 by construction, starts at κ0 and ends at κ = 0 on
 
 :func:`hermite_chain` takes one piece per OCP interval with all four legs h/5: then each end's
 first and second derivatives are the solution's own in arc length, so the piece follows the
-interval's clothoid closely with no fit at all. It is certified first.
+interval's clothoid closely with no fit at all (certified first when
+:data:`planner.g2_plan.CLOSED_FORM_FIRST` is set).
 
 :func:`quintic_chain` takes longer pieces: their four leg lengths are fitted (vectorised
 Levenberg–Marquardt) so that the quintic's curvature, as a function of its own arc length,
