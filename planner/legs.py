@@ -39,6 +39,7 @@ import casadi as ca
 import numpy as np
 
 from planner.curves import Bezier, PiecewiseBezier, bernstein_matrix
+from planner.geometry import curvature_terms
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 from vehicle.yard import Slot
@@ -141,7 +142,7 @@ def arc_parameters(curve: PiecewiseBezier, s: np.ndarray) -> tuple[np.ndarray, f
 
     Each piece's arc length is tabulated by 16-point Gauss–Legendre on 64 cells (exact to
     rounding for these smooth speeds) and inverted with the cubic Hermite interpolant of
-    s(t) through the table and the speeds (its error is ~1e-9 m on a cell), by Newton.
+    s(t) through the table and the speeds (fourth order in the cell size), by Newton.
     """
     cells = 64
     grid = np.linspace(0.0, 1.0, cells + 1)
@@ -186,8 +187,7 @@ def _path_heading_curvature(curve: PiecewiseBezier, u: np.ndarray
     d1 = curve.derivative(u, 1)
     d2 = curve.derivative(u, 2)
     heading = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
-    sp2 = np.einsum("ij,ij->i", d1, d1)
-    kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / sp2**1.5
+    kappa = curvature_terms(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1]).kappa
     return pts, heading, kappa
 
 
