@@ -154,6 +154,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         if name not in PHASES:
             raise ValueError(f"phases must be drawn from {', '.join(map(repr, PHASES))}; "
                              f"got {name!r}")
+    _check_matching(reference, controller)
     stages = _stages(reference, phases)
     s = controller.settings
     dt, N = controller.dt, controller.N
@@ -296,6 +297,20 @@ def _stage_reference(reference: Reference, name: str, leg_index: int, x_meas: np
     if estimator is None:
         return leg
     return RetargetedLeg(leg, lambda: estimator.lengths)
+
+
+def _check_matching(reference: Reference, controller: Controller) -> None:
+    """The reference's speed profiles and the controller's bounds must keep the same limits,
+    and both must model the same vehicle: they are built separately, so say when they differ."""
+    limits = getattr(controller, "limits", None)
+    if limits is not None and limits != reference.limits:
+        raise ValueError(f"the reference keeps {reference.limits} but the controller "
+                         f"{limits}: build both from the same TrackerSettings and vehicle, or "
+                         f"pass Reference(..., limits=controller.limits)")
+    params = getattr(controller, "params", None)
+    if params is not None and not np.array_equal(params.lengths, reference.params.lengths):
+        raise ValueError(f"the reference's vehicle lengths {reference.params.lengths} differ "
+                         f"from the controller's {params.lengths}: use one VehicleParams")
 
 
 def _stages(reference: Reference, phases: tuple[str, ...]) -> list[tuple[str, int]]:

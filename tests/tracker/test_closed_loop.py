@@ -199,3 +199,21 @@ def test_bad_phase_names_are_rejected(params: VehicleParams,
     with pytest.raises(ValueError, match=r"phases must be drawn from 'forward'"):
         run(ref, ipopt_tracker, Plant(params, start_state(path)), phases=("park",))
     assert math.isfinite(ref.stop_station)
+
+
+def test_a_reference_and_controller_with_different_limits_are_refused(
+        params: VehicleParams, rti_tracker: NmpcTracker) -> None:
+    path = straight_path(0.0, 0.0, 0.0, 10.0)
+    slower = TrackerSettings(solver="rti", forward_speed_kmh=5.0)
+    reference = Reference(path, Slot(9.0, 0.0, 0.0, 3.6, 6.0), params, slower)
+    with pytest.raises(ValueError, match=r"reference keeps .* but the controller"):
+        run(reference, rti_tracker, Plant(params, start_state(path)), phases=("forward",))
+
+
+def test_a_reference_for_another_vehicle_is_refused(rti_tracker: NmpcTracker) -> None:
+    path = straight_path(0.0, 0.0, 0.0, 10.0)
+    longer = VehicleParams().scaled(trailer_wheelbase=1.1)
+    reference = Reference(path, Slot(9.0, 0.0, 0.0, 3.6, 6.0), longer,
+                          limits=rti_tracker.limits)
+    with pytest.raises(ValueError, match="vehicle lengths"):
+        run(reference, rti_tracker, Plant(longer, start_state(path)), phases=("forward",))
