@@ -85,10 +85,6 @@ class NmpcTracker:
         """'rti-c': the compiled library the step's Functions come from."""
         return getattr(self.backend, "library", None)
 
-    @property
-    def _np(self) -> int:
-        return self.formulation.n_params
-
     # ------------------------------------------------------------------ stepping
     def reset(self) -> None:
         """Forget the warm start and the failure count; the model's lengths are nominal."""

@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     with record_case(tracker) as rows:
         tracking = run_loop(reference, tracker, plant(scenario), envelope=False)
     written = write_package(tracker, out)
-    written.append(write_case_csv(rows, out / "case.csv", tracker._np))
+    written.append(write_case_csv(rows, out / "case.csv", tracker.formulation.n_params))
     print(f"recorded {len(rows)} steps ({tracking.status}: {tracking.reason})")
     print("wrote    " + ", ".join(str(w) for w in written))
     print(f"build    make -C {out} && {out / 'run_case'} {out / 'case.csv'}")
