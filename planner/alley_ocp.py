@@ -1,4 +1,5 @@
-"""The alley dock's two-leg arc-length OCP: forward to a free cusp, then reverse into the stall.
+"""The alley dock's arc-length OCP over all its legs: cusps chosen by the optimiser, the last
+leg reversing into the stall.
 
 Each leg is written like the open-plane OCP (:mod:`planner.smooth_ocp`) in its direction of
 travel: states x, y, φ (travel heading), z = k·R_min (k the path curvature in the travel
@@ -8,8 +9,10 @@ sense), ψ = θ0 − θ1 (hitch); input u = (dk/ds)/σ_leg; free length. The bod
 (:func:`vehicle.kinematics.trailer_heading_slope`). σ_leg is the sharpness the steering-rate
 limit allows at that leg's speed, so the reverse leg may turn its curvature faster.
 
-Links: the start pose, hitch and curvature are fixed; at the cusp the position, the body
-heading (φ flips by π) and the hitch are continuous and the truck stands still; with
+Legs: :func:`leg_directions` (2: forward, reverse; 3: reverse, forward, reverse; 4: forward,
+reverse, forward, reverse); one build per number of legs. Links: the start pose, hitch and
+curvature are fixed; at each cusp the position, the body heading (φ flips by π) and the hitch
+are continuous and the truck stands still; with
 ``cusp_steering="continuous"`` the steering curvature is continuous too (k_r = −k_f), with
 ``"at-rest"`` it may jump. The end: the trailer axle at the stop position, the trailer heading
 the slot's, |ψ| <= the end hitch bound, z = 0 (the quintic chain ends straight).
@@ -25,6 +28,7 @@ of the same sizes (:func:`get_alley_ocp`).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from collections.abc import Mapping
@@ -38,14 +42,16 @@ from planner.ipopt_run import run_ipopt
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 
-__all__ = ["AlleyOcp", "AlleySolution", "get_alley_ocp", "node_states"]
+__all__ = ["AlleyOcp", "AlleySolution", "get_alley_ocp", "leg_directions", "node_states"]
 
 _NX = 5  # x, y, φ, z, ψ
 _SCALARS = ("radius", "sig_f", "sig_r", "L0", "a", "L1", "tr_rear", "tr_front", "tr_half",
             "tl_rear", "tl_front", "tl_half", "req", "ax", "ay", "th_end", "w_smooth",
             "w_length")
 _Q = {name: i for i, name in enumerate(_SCALARS)}
-LEG_DIRECTIONS = (1.0, -1.0)
+MIN_LEG_M = 1.0
+"""Shortest leg (m): a cusp needs the truck to have moved."""
+MAX_LEG_M = 400.0
 
 
 @dataclass(frozen=True)
@@ -53,9 +59,11 @@ class AlleySolution:
     """One solve: per leg the nodes ``(N+1, 5)`` (x, y, φ, z, ψ), inputs and length."""
 
     w: np.ndarray
-    nodes: tuple[np.ndarray, np.ndarray]
-    inputs: tuple[np.ndarray, np.ndarray]
-    lengths: tuple[float, float]
+    directions: tuple[float, ...]
+    """+1 forward, −1 reverse, per leg."""
+    nodes: tuple[np.ndarray, ...]
+    inputs: tuple[np.ndarray, ...]
+    lengths: tuple[float, ...]
     return_status: str
     solver_success: bool
     iterations: int
@@ -79,8 +87,64 @@ def node_states(nodes: np.ndarray, direction: float) -> np.ndarray:
                             np.zeros(nodes.shape[0])])
 
 
+def leg_directions(legs: int) -> tuple[float, ...]:
+    """Directions (+1 forward, −1 reverse) of an alley dock with ``legs`` legs.
+
+    The last leg reverses into the stall and the directions alternate before it, so the
+    truck stops at every joint: 2 legs forward, reverse; 3 legs reverse, forward, reverse (a
+    backing start, for a truck too close to the stall or to the wall ahead); 4 legs forward,
+    reverse, forward, reverse (a pull-up: the first reverse sets the trailer's angle, the
+    forward leg straightens the tractor in front of it).
+    """
+    if int(legs) < 2:
+        raise ValueError(f"an alley dock has at least 2 legs, got {legs}")
+    return tuple(-1.0 if (int(legs) - 1 - i) % 2 == 0 else 1.0 for i in range(int(legs)))
+
+
+def _rk4_step(d: float, q: dict[str, Any], p: Any) -> ca.Function:
+    """One RK4 step in arc length of a leg of direction ``d`` (state, input, step, p)."""
+    xs, us, hs = ca.SX.sym("xs", _NX), ca.SX.sym("us"), ca.SX.sym("hs")
+    lengths = ca.vertcat(q["L0"], q["a"], q["L1"])
+    sig = q["sig_f"] if d > 0 else q["sig_r"]
+
+    def f(st: Any) -> Any:
+        k = st[3] / q["radius"]
+        th0 = st[2] + (0.0 if d > 0 else math.pi)
+        slope = trailer_heading_slope(th0, th0 - st[4], d * k, d, lengths)
+        return ca.vertcat(ca.cos(st[2]), ca.sin(st[2]), k, sig * q["radius"] * us, k - slope)
+
+    k1 = f(xs)
+    k2 = f(xs + 0.5 * hs * k1)
+    k3 = f(xs + 0.5 * hs * k2)
+    k4 = f(xs + hs * k3)
+    return ca.Function("rk4", [xs, us, hs, p], [xs + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)])
+
+
+def _links(big_x: list[Any], continuous: bool) -> list[Any]:
+    """Cusps: position, body heading (φ flips by π) and hitch continuous; the steering
+    curvature κ0 = d·k too when ``continuous`` (d flips, so k_next = −k_prev)."""
+    out: list[Any] = []
+    n = big_x[0].shape[1] - 1
+    for prev, nxt in itertools.pairwise(big_x):
+        a, b = prev[:, n], nxt[:, 0]
+        out += [b[0] - a[0], b[1] - a[1], b[2] - a[2] - math.pi, b[4] - a[4]]
+        if continuous:
+            out.append(b[3] + a[3])
+    return out
+
+
+def _end(last: Any, q: dict[str, Any]) -> list[Any]:
+    """The last (reverse) leg's end: trailer axle at (ax, ay), trailer heading th_end."""
+    end = last[:, last.shape[1] - 1]
+    th0 = end[2] + math.pi
+    th1 = th0 - end[4]
+    return [end[0] + q["a"] * ca.cos(th0) - q["L1"] * ca.cos(th1) - q["ax"],
+            end[1] + q["a"] * ca.sin(th0) - q["L1"] * ca.sin(th1) - q["ay"],
+            th1 - q["th_end"]]
+
+
 class AlleyOcp:
-    """The two-leg OCP with ``intervals`` per leg and ``pieces`` pieces of ``vertices`` each.
+    """The OCP of ``legs`` legs with ``intervals`` each and ``pieces`` pieces of ``vertices``.
 
     Parameters
     ----------
@@ -94,6 +158,10 @@ class AlleyOcp:
         IPOPT iteration limit.
     solver_options
         Extra ``nlpsol`` options.
+    half_planes
+        Build-time number of fixed half-planes (supporting boundary edges).
+    legs
+        Number of legs (>= 2), directions from :func:`leg_directions`.
     """
 
     builds: ClassVar[int] = 0
@@ -101,9 +169,11 @@ class AlleyOcp:
 
     def __init__(self, intervals: int, pieces: int, vertices: int, continuous: bool,
                  max_iter: int = 500, solver_options: Mapping[str, Any] | None = None,
-                 half_planes: int = 4) -> None:
+                 half_planes: int = 4, legs: int = 2) -> None:
         AlleyOcp.builds += 1
         n = self.n = int(intervals)
+        self.directions = leg_directions(legs)
+        n_legs = len(self.directions)
         k_obs = self.pieces = int(pieces)
         n_v = self.vertices = int(vertices)
         n_h = self.half_planes = int(half_planes)
@@ -111,56 +181,28 @@ class AlleyOcp:
         q = {name: p[i] for name, i in _Q.items()}
         verts = ca.reshape(p[len(_SCALARS):len(_SCALARS) + 2 * k_obs * n_v], 2, k_obs * n_v)
         planes = ca.reshape(p[len(_SCALARS) + 2 * k_obs * n_v:], 3, n_h)
-        lengths = ca.vertcat(q["L0"], q["a"], q["L1"])
-        xs, us, hs = ca.SX.sym("xs", _NX), ca.SX.sym("us"), ca.SX.sym("hs")
-        steps = []
-        for d, sig in zip(LEG_DIRECTIONS, (q["sig_f"], q["sig_r"]), strict=True):
-            def f(st: Any, d: float = d, sig: Any = sig) -> Any:
-                k = st[3] / q["radius"]
-                th0 = st[2] + (0.0 if d > 0 else math.pi)
-                slope = trailer_heading_slope(th0, th0 - st[4], d * k, d, lengths)
-                return ca.vertcat(ca.cos(st[2]), ca.sin(st[2]), k, sig * q["radius"] * us,
-                                  k - slope)
-
-            k1 = f(xs)
-            k2 = f(xs + 0.5 * hs * k1)
-            k3 = f(xs + 0.5 * hs * k2)
-            k4 = f(xs + hs * k3)
-            steps.append(ca.Function("rk4", [xs, us, hs, p],
-                                     [xs + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)]))
-        big_x = [ca.SX.sym(f"X{i}", _NX, n + 1) for i in range(2)]
-        big_u = [ca.SX.sym(f"U{i}", n) for i in range(2)]
-        lines = [ca.SX.sym(f"S{i}", 2, n * 2 * k_obs) for i in range(2)]
-        total = ca.SX.sym("L", 2)
+        steps = {d: _rk4_step(d, q, p) for d in (1.0, -1.0)}
+        big_x = [ca.SX.sym(f"X{i}", _NX, n + 1) for i in range(n_legs)]
+        big_u = [ca.SX.sym(f"U{i}", n) for i in range(n_legs)]
+        lines = [ca.SX.sym(f"S{i}", 2, n * 2 * k_obs) for i in range(n_legs)]
+        total = ca.SX.sym("L", n_legs)
         g: list[Any] = []
-        self._eq: list[int] = []
-        for i in range(2):
+        for i, d in enumerate(self.directions):
             h = total[i] / n
-            dyn = ca.horzcat(*[steps[i](big_x[i][:, k], big_u[i][k], h, p) - big_x[i][:, k + 1]
+            dyn = ca.horzcat(*[steps[d](big_x[i][:, k], big_u[i][k], h, p) - big_x[i][:, k + 1]
                                for k in range(n)])
             g.append(ca.vec(dyn))
-        f_end = big_x[0][:, n]
-        r_start = big_x[1][:, 0]
-        link = [r_start[0] - f_end[0], r_start[1] - f_end[1], r_start[2] - f_end[2] - math.pi,
-                r_start[4] - f_end[4]]
-        if continuous:
-            link.append(r_start[3] + f_end[3])
-        end = big_x[1][:, n]
-        th0 = end[2] + math.pi
-        th1 = th0 - end[4]
-        link += [end[0] + q["a"] * ca.cos(th0) - q["L1"] * ca.cos(th1) - q["ax"],
-                 end[1] + q["a"] * ca.sin(th0) - q["L1"] * ca.sin(th1) - q["ay"],
-                 th1 - q["th_end"]]
-        g.append(ca.vertcat(*link))
+        g.append(ca.vertcat(*_links(big_x, continuous), *_end(big_x[-1], q)))
         self.n_eq = sum(int(e.numel()) for e in g)
-        col = [self._collision(big_x[i], lines[i], LEG_DIRECTIONS[i], q, verts, planes)
-               for i in range(2)]
+        col = [self._collision(big_x[i], lines[i], d, q, verts, planes)
+               for i, d in enumerate(self.directions)]
         g += col
         self.n_col = sum(int(c.numel()) for c in col)
         # J = w_length·L + w_smooth·∫(dκ/ds)² ds, as in the open-plane OCP (units 1/m³)
-        cost = (q["w_length"] * (total[0] + total[1])
-                + q["w_smooth"] * sum(total[i] / n * sig**2 * ca.sumsqr(big_u[i])
-                                      for i, sig in enumerate((q["sig_f"], q["sig_r"]))))
+        sig = {1.0: q["sig_f"], -1.0: q["sig_r"]}
+        cost = (q["w_length"] * ca.sum1(total)
+                + q["w_smooth"] * sum(total[i] / n * sig[d]**2 * ca.sumsqr(big_u[i])
+                                      for i, d in enumerate(self.directions)))
         w = ca.vertcat(*[ca.vec(x) for x in big_x], *big_u, total, *[ca.vec(s) for s in lines])
         self.n_w = int(w.numel())
         opts: dict[str, Any] = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
@@ -205,25 +247,25 @@ class AlleyOcp:
 
     def unpack(self, w: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray,
                                              list[np.ndarray]]:
-        """Nodes, inputs, lengths (2,) and lines ``(N, 2, K, 2)`` per leg."""
-        n, k_obs = self.n, self.pieces
+        """Nodes, inputs, lengths (legs,) and lines ``(N, 2, K, 2)`` per leg."""
+        n, k_obs, m = self.n, self.pieces, len(self.directions)
         nn = _NX * (n + 1)
-        nodes = [w[i * nn:(i + 1) * nn].reshape(n + 1, _NX) for i in range(2)]
-        off = 2 * nn
-        inputs = [w[off:off + n], w[off + n:off + 2 * n]]
-        off += 2 * n
-        lengths = w[off:off + 2]
-        off += 2
-        m = 4 * n * k_obs
-        lines = [w[off + i * m:off + (i + 1) * m].reshape(n, 2, k_obs, 2) for i in range(2)]
+        nodes = [w[i * nn:(i + 1) * nn].reshape(n + 1, _NX) for i in range(m)]
+        off = m * nn
+        inputs = [w[off + i * n:off + (i + 1) * n] for i in range(m)]
+        off += m * n
+        lengths = w[off:off + m]
+        off += m
+        size = 4 * n * k_obs
+        lines = [w[off + i * size:off + (i + 1) * size].reshape(n, 2, k_obs, 2)
+                 for i in range(m)]
         return nodes, inputs, lengths, lines
 
     def pack(self, nodes: list[np.ndarray], inputs: list[np.ndarray], lengths: np.ndarray,
              lines: list[np.ndarray]) -> np.ndarray:
         """The decision vector from its parts (inverse of :meth:`unpack`)."""
-        return np.concatenate([nodes[0].ravel(), nodes[1].ravel(), inputs[0], inputs[1],
-                               np.asarray(lengths, dtype=float), lines[0].ravel(),
-                               lines[1].ravel()])
+        return np.concatenate([*(x.ravel() for x in nodes), *inputs,
+                               np.asarray(lengths, dtype=float), *(s.ravel() for s in lines)])
 
     def parameters(self, vehicle: VehicleParams, radius: float, sigmas: tuple[float, float],
                    req: float, axle_end: np.ndarray, heading_end: float,
@@ -250,27 +292,27 @@ class AlleyOcp:
 
     def solve(self, w0: np.ndarray, p: np.ndarray, start: np.ndarray, hitch_max: float,
               end_hitch: float, z_max: float, u_max: float) -> AlleySolution:
-        """One IPOPT run. ``start`` = (x, y, φ, z, ψ) of the first node."""
-        n = self.n
+        """One IPOPT run. ``start`` = (x, y, φ, z, ψ) of the first node (φ the first leg's
+        heading of travel)."""
+        n, m = self.n, len(self.directions)
         inf = math.inf
-        lo = [np.tile([-inf, -inf, -inf, -z_max, -hitch_max], (n + 1, 1)) for _ in range(2)]
-        hi = [np.tile([inf, inf, inf, z_max, hitch_max], (n + 1, 1)) for _ in range(2)]
+        lo = [np.tile([-inf, -inf, -inf, -z_max, -hitch_max], (n + 1, 1)) for _ in range(m)]
+        hi = [np.tile([inf, inf, inf, z_max, hitch_max], (n + 1, 1)) for _ in range(m)]
         lo[0][0] = hi[0][0] = start
-        lo[1][n, 3] = hi[1][n, 3] = 0.0
-        lo[1][n, 4], hi[1][n, 4] = -end_hitch, end_hitch
-        n_lines = 8 * n * self.pieces
-        lbx = np.concatenate([lo[0].ravel(), lo[1].ravel(), np.full(2 * n, -u_max), [1.0, 1.0],
-                              np.full(n_lines, -inf)])
-        ubx = np.concatenate([hi[0].ravel(), hi[1].ravel(), np.full(2 * n, u_max),
-                              [400.0, 400.0], np.full(n_lines, inf)])
+        lo[-1][n, 3] = hi[-1][n, 3] = 0.0
+        lo[-1][n, 4], hi[-1][n, 4] = -end_hitch, end_hitch
+        n_lines = 4 * m * n * self.pieces
+        lbx = np.concatenate([*(x.ravel() for x in lo), np.full(m * n, -u_max),
+                              np.full(m, MIN_LEG_M), np.full(n_lines, -inf)])
+        ubx = np.concatenate([*(x.ravel() for x in hi), np.full(m * n, u_max),
+                              np.full(m, MAX_LEG_M), np.full(n_lines, inf)])
         lbg = np.zeros(self.n_eq + self.n_col)
         ubg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_col, inf)])
         run = run_ipopt(self._solver, x0=np.clip(w0, lbx, ubx), p=p, lbx=lbx, ubx=ubx,
                         lbg=lbg, ubg=ubg)
         nodes, inputs, lengths, _ = self.unpack(run.w)
-        return AlleySolution(w=run.w, nodes=(nodes[0], nodes[1]),
-                             inputs=(inputs[0], inputs[1]),
-                             lengths=(float(lengths[0]), float(lengths[1])),
+        return AlleySolution(w=run.w, directions=self.directions, nodes=tuple(nodes),
+                             inputs=tuple(inputs), lengths=tuple(float(x) for x in lengths),
                              return_status=run.return_status, solver_success=run.success,
                              iterations=run.iterations, solve_time_s=run.time_s)
 
@@ -280,14 +322,14 @@ _CACHE: dict[tuple[Any, ...], AlleyOcp] = {}
 
 def get_alley_ocp(intervals: int, pieces: int, vertices: int, continuous: bool,
                   max_iter: int = 500, solver_options: Mapping[str, Any] | None = None,
-                  half_planes: int = 4) -> AlleyOcp:
+                  half_planes: int = 4, legs: int = 2) -> AlleyOcp:
     """The cached :class:`AlleyOcp` for these sizes and options (built on first use only)."""
     key = (int(intervals), int(pieces), int(vertices), bool(continuous), int(max_iter),
            json.dumps(dict(solver_options or {}), sort_keys=True, default=str),
-           int(half_planes))
+           int(half_planes), int(legs))
     ocp = _CACHE.get(key)
     if ocp is None:
         ocp = AlleyOcp(intervals, pieces, vertices, continuous, max_iter, solver_options,
-                       half_planes)
+                       half_planes, legs)
         _CACHE[key] = ocp
     return ocp

@@ -1,0 +1,190 @@
+"""The alley dock's certificate: an OCP solution's legs as certified curves, the whole motion
+checked (:mod:`planner.alley`).
+
+Each leg's OCP nodes become a G2 chain of Hermite quintics
+(:func:`planner.smooth_ocp.quintic_chain`, the project's g2 family) for the tractor rear axle
+in its direction of travel, certified with :mod:`planner.metrics` (radius >= R_min,
+|dκ/ds| <= that leg's sharpness, G2 joints, the ends). The trailer is integrated along the
+chains in driving order by the shared hitch ODE (:func:`planner.legs.trace_leg`); each leg's
+integration error is carried into the next, where it may grow by e^(Λ·L) with
+Λ = (1 + |a|·K)/L1 the ODE's Lipschitz constant. The whole manoeuvre is then certified for the
+hitch limit and the yard's clearance (:func:`planner.manoeuvre.certify_legs`), the steering
+at each cusp against ``cusp_steering``, and the end state against the slot.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from planner import metrics
+from planner.alley_ocp import AlleySolution
+from planner.curves import PiecewiseBezier
+from planner.legs import LegTrace, trace_leg
+from planner.manoeuvre import ManoeuvreCertificate, certify_legs
+from planner.plan import _verify
+from planner.settings import PlanSettings, PlanTask
+from planner.smooth_ocp import OcpSolution, quintic_chain
+from vehicle.params import VehicleParams
+from vehicle.yard import Slot
+
+__all__ = ["END_HEADING_TOL_RAD", "END_POS_TOL_M", "AlleyEnd", "Outcome", "alley_end_errors",
+           "certify_solution", "leg_names", "stop_axle"]
+
+END_POS_TOL_M = 0.01
+"""Allowed distance of the trailer axle from the stop position (m)."""
+END_HEADING_TOL_RAD = math.radians(0.1)
+"""Allowed trailer heading error at the end (rad)."""
+
+
+@dataclass(frozen=True)
+class AlleyEnd:
+    """Where the manoeuvre ends relative to the slot (trailer axle and headings)."""
+
+    lateral_m: float
+    """Trailer axle's signed offset from the slot's centre line (m, positive: left)."""
+    along_m: float
+    """Trailer axle's offset from the stop position along the slot (m, positive: out)."""
+    trailer_heading_error_rad: float
+    hitch_rad: float
+
+
+def stop_axle(slot: Slot, v: VehicleParams, stop_margin_m: float) -> np.ndarray:
+    """The trailer axle's stop position: rear edge ``stop_margin_m`` before the slot's back."""
+    return slot.to_world(-(slot.depth_m - stop_margin_m) + v.trailer.rear_overhang_m, 0.0)
+
+
+def alley_end_errors(state: np.ndarray, slot: Slot, v: VehicleParams,
+                     stop_margin_m: float) -> AlleyEnd:
+    """End errors of a final state (x, y, θ0, θ1, ·) against the slot's stop position."""
+    th0, th1 = float(state[2]), float(state[3])
+    axle = (np.asarray(state[:2], dtype=float)
+            + v.coupling_offset_m * np.array([math.cos(th0), math.sin(th0)])
+            - v.trailer_wheelbase_m * np.array([math.cos(th1), math.sin(th1)]))
+    d = axle - stop_axle(slot, v, stop_margin_m)
+    return AlleyEnd(float(d @ slot.normal), float(d @ slot.direction),
+                    math.remainder(th1 - slot.heading_rad, 2 * math.pi),
+                    math.remainder(th0 - th1, 2 * math.pi))
+
+
+def leg_names(directions: tuple[float, ...]) -> list[str]:
+    """Prefixes of the legs' violation keys: ``forward``/``reverse`` for the one-cusp
+    manoeuvre, ``leg0``, ``leg1``, ... with pull-ups."""
+    if len(directions) == 2:
+        return ["forward", "reverse"]
+    return [f"leg{i}" for i in range(len(directions))]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A solution's certified legs and what failed (empty: certified)."""
+
+    curves: tuple[PiecewiseBezier, ...]
+    traces: list[LegTrace]
+    cert: ManoeuvreCertificate
+    failed: list[str]
+    radius: float
+    sharpness: tuple[float, ...]
+    """Certified max |dκ/ds| per leg."""
+    end: AlleyEnd
+    violations: dict[str, float]
+
+
+def _leg_curve(sol: AlleySolution, i: int, r: float, sigma: float,
+               offset: np.ndarray) -> tuple[PiecewiseBezier, PlanTask]:
+    nodes = sol.nodes[i]
+    four = np.column_stack([nodes[:, :3], nodes[:, 3] / r])
+    ocp = OcpSolution(x=sol.w, nodes=four, sharpness=sol.inputs[i] * sigma,
+                      length_m=sol.lengths[i], objective=0.0, return_status=sol.return_status,
+                      solver_success=sol.solver_success, iterations=sol.iterations,
+                      solve_time_s=sol.solve_time_s)
+    local = PlanTask(start_xy=tuple(nodes[0, :2]), start_heading_rad=float(nodes[0, 2]),
+                     goal_xy=tuple(nodes[-1, :2]), goal_heading_rad=float(nodes[-1, 2]),
+                     start_curvature=float(four[0, 3]), min_radius_m=r)
+    curve = quintic_chain(ocp, local, sigma, end_curvature=float(four[-1, 3]))
+    world = replace(local, start_xy=tuple(nodes[0, :2] + offset),
+                    goal_xy=tuple(nodes[-1, :2] + offset))
+    return curve.translated(offset), world
+
+
+def _curves(sol: AlleySolution, task: PlanTask, sigmas: dict[float, float],
+            offset: np.ndarray) -> tuple[list[PiecewiseBezier], dict[str, float], list[str],
+                                         float, list[float]]:
+    """Each leg's certified chain: curves, violations, failed keys, worst radius, rates."""
+    r = task.min_radius_m
+    curves, violations, failed, rates = [], {}, [], []
+    radius = math.inf
+    for i, (name, d) in enumerate(zip(leg_names(sol.directions), sol.directions, strict=True)):
+        curve, leg_task = _leg_curve(sol, i, r, sigmas[d], offset)
+        chk = _verify(curve, leg_task, "g2", sigmas[d], 0.0)
+        for key, val in chk.violations.items():
+            violations[f"{name}.{key}"] = val
+        failed += [f"{name}.{k}" for k in chk.failed if k != "end_curvature"]
+        k_end = float(metrics.curvature(curve, float(curve.n_segments)))
+        violations[f"{name}.end_curvature"] = abs(k_end - sol.nodes[i][-1, 3] / r)
+        if violations[f"{name}.end_curvature"] > 1e-6 / r:
+            failed.append(f"{name}.end_curvature")
+        radius = min(radius, chk.radius)
+        rates.append(chk.rate)
+        curves.append(curve)
+    return curves, violations, failed, radius, rates
+
+
+def _traces(curves: list[PiecewiseBezier], directions: tuple[float, ...], task: PlanTask,
+            kb: float) -> list[LegTrace]:
+    """The trailer along the legs in driving order, each leg's error bound carried on."""
+    assert task.vehicle is not None
+    v = task.vehicle
+    lam = (1.0 + abs(v.coupling_offset_m) * kb) / v.trailer_wheelbase_m
+    th1 = task.start_heading_rad - task.start_hitch_rad
+    traces: list[LegTrace] = []
+    for curve, d in zip(curves, directions, strict=True):
+        tr = trace_leg(curve, "forward" if d > 0 else "reverse", th1, v, kb)
+        if traces:
+            carried = traces[-1].heading_error_rad * math.exp(lam * tr.leg.length_m)
+            tr = replace(tr, heading_error_rad=tr.heading_error_rad + carried)
+        traces.append(tr)
+        th1 = float(tr.states[-1, 3])
+    return traces
+
+
+def _end_checks(trace: LegTrace, task: PlanTask, settings: PlanSettings
+                ) -> tuple[AlleyEnd, dict[str, float], list[str]]:
+    assert task.vehicle is not None and task.slot is not None
+    end = alley_end_errors(trace.states[-1], task.slot, task.vehicle, task.stop_margin_m)
+    err = trace.heading_error_rad
+    violations = {
+        "end_position": math.hypot(end.lateral_m, end.along_m),
+        "end_trailer_heading": abs(end.trailer_heading_error_rad),
+        "end_hitch": max(0.0, abs(end.hitch_rad) + err - math.radians(settings.end_hitch_deg))}
+    failed = []
+    if violations["end_position"] > END_POS_TOL_M:
+        failed.append("end_position")
+    if violations["end_trailer_heading"] > END_HEADING_TOL_RAD + err:
+        failed.append("end_trailer_heading")
+    if violations["end_hitch"] > 0.0:
+        failed.append("end_hitch")
+    return end, violations, failed
+
+
+def certify_solution(sol: AlleySolution, task: PlanTask, settings: PlanSettings,
+                     sigmas: dict[float, float], offset: np.ndarray) -> Outcome:
+    """Certify one OCP solution (module docstring); ``sigmas`` the sharpness per direction."""
+    r = task.min_radius_m
+    curves, violations, failed, radius, rates = _curves(sol, task, sigmas, offset)
+    jumps = [abs(float(metrics.curvature(a, float(a.n_segments)))
+                 + float(metrics.curvature(b, 0.0)))  # steering κ0 = d·k, d flips
+             for a, b in itertools.pairwise(curves)]
+    violations["cusp_steering"] = max(jumps)
+    if settings.cusp_steering == "continuous" and violations["cusp_steering"] > 1e-6 / r:
+        failed.append("cusp_steering")
+    traces = _traces(curves, sol.directions, task, 1.0 / max(radius, 1e-9))
+    cert = certify_legs(traces, task)
+    failed += cert.failed(task)
+    end, end_violations, end_failed = _end_checks(traces[-1], task, settings)
+    violations.update(end_violations)
+    return Outcome(tuple(curves), traces, cert, failed + end_failed, radius, tuple(rates), end,
+                   violations)
