@@ -48,6 +48,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -70,14 +71,23 @@ from vehicle.yard import BOUNDARY, Slot
 __all__ = ["ALLEY_INTERVALS", "END_POS_TOL_M", "PRUNE_M", "AlleyEnd", "alley_end_errors",
            "plan_alley"]
 
-ALLEY_INTERVALS = 32
+ALLEY_INTERVALS = 24
 """Arc-length intervals per leg of the planner's OCP."""
 PRUNE_M = 6.0
 """Pieces farther than this beyond the clearance from the seed's bodies are not constrained
 (they are still certified, and added when the certificate finds them short)."""
 MARGIN_M = 0.05
 """First margin over the clearance that the OCP keeps (m)."""
+COARSE_INTERVALS = 8
+"""Intervals per leg of the first, loose solve whose solution seeds the planner's OCP (0: none)."""
+_IPOPT_OPTIONS: dict[str, Any] = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3,
+                                  "ipopt.bound_push": 1e-4, "ipopt.bound_frac": 1e-4}
+"""Both solves start near a solution's shape (a seed, a coarse solution): a small fixed
+barrier and iterates allowed close to their bounds take fewer iterations than the adaptive
+barrier from the default interior push (``benchmarks/bench_alley.py`` measures it)."""
+_COARSE_OPTIONS = {**_IPOPT_OPTIONS, "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-2}
 _ROUNDS = 4
+_HITCH_STEP_RAD = math.radians(0.5)
 _INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
 _Z_MARGIN = 2e-4
 _U_MARGIN = 1e-3
@@ -121,6 +131,7 @@ class _Round:
 
     chosen: list[int]
     planes: np.ndarray
+    hitch_max: float
     margin: float = MARGIN_M
     z_max: float = 1.0 - _Z_MARGIN
     u_max: float = 1.0 - _U_MARGIN
@@ -156,20 +167,78 @@ def _pruned(su: _Setup, corners: np.ndarray) -> _Round:
     within = su.clearance + PRUNE_M
     chosen = near(su.pieces, corners, within) if su.pieces else []
     reach = (corners.reshape(-1, 2) @ su.planes[:, :2].T - su.planes[:, 2]).max(axis=0)
-    return _Round(chosen, su.planes[reach >= -within])
+    return _Round(chosen, su.planes[reach >= -within], su.v.max_hitch_rad)
 
 
-def _build(su: _Setup, rd: _Round, legs: int) -> AlleyOcp:
+def _build(su: _Setup, rd: _Round, legs: int, intervals: int | None = None,
+           options: dict[str, Any] | None = None) -> AlleyOcp:
     k_obs = bucket(max(len(rd.chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
     n_v = bucket(max([su.pieces[i].vertices.shape[0] for i in rd.chosen] + [3]), (4, 8, 16))
     n_h = bucket(max(rd.planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
     s = su.settings
-    return get_alley_ocp(ALLEY_INTERVALS, k_obs, n_v, s.cusp_steering == "continuous",
-                         s.max_iter, s.solver_options, n_h, legs=legs)
+    return get_alley_ocp(intervals or ALLEY_INTERVALS, k_obs, n_v, s.cusp_steering == "continuous",
+                         s.max_iter, {**(options or _IPOPT_OPTIONS), **s.solver_options}, n_h,
+                         legs=legs)
+
+
+def _solve(su: _Setup, rd: _Round, ocp: AlleyOcp, w: np.ndarray, th_end: float,
+           polys: np.ndarray, directions: tuple[float, ...]) -> AlleySolution:
+    """One IPOPT run of ``ocp`` from ``w`` with the round's margin and bounds."""
+    planes = np.vstack([rd.planes, np.tile([0.0, 0.0, 1e3],
+                                           (ocp.half_planes - rd.planes.shape[0], 1))])
+    p = ocp.parameters(su.v, su.task.min_radius_m, (su.sigmas[1.0], su.sigmas[-1.0]),
+                       su.clearance + rd.margin, su.stop - su.offset, th_end, polys, planes,
+                       su.settings.weights.length, su.settings.weights.smoothness)
+    return ocp.solve(w, p, _start_node(su, directions[0]), rd.hitch_max,
+                     0.8 * math.radians(su.settings.end_hitch_deg), rd.z_max, rd.u_max)
+
+
+def _pack(su: _Setup, ocp: AlleyOcp, nodes: list[np.ndarray], inputs: list[np.ndarray],
+          lengths: np.ndarray, polys: np.ndarray, directions: tuple[float, ...]) -> np.ndarray:
+    """The decision vector with fresh separating lines for these nodes."""
+    lines = [init_lines(body_corners(node_states(x, d), su.v)[1:], polys)
+             for x, d in zip(nodes, directions, strict=True)]
+    return ocp.pack(nodes, inputs, lengths, lines)
+
+
+def _resampled(sol: AlleySolution, n: int) -> Seed:
+    """A solution on another grid of ``n`` intervals per leg (nodes linear in s, inputs
+    piecewise constant): the warm start of the fine OCP from the coarse one."""
+    nodes, inputs = [], []
+    for x, u in zip(sol.nodes, sol.inputs, strict=True):
+        m = u.size
+        src, dst = np.linspace(0.0, 1.0, m + 1), np.linspace(0.0, 1.0, n + 1)
+        nodes.append(np.column_stack([np.interp(dst, src, x[:, j]) for j in range(x.shape[1])]))
+        inputs.append(u[np.minimum((np.arange(n) * m) // n, m - 1)])
+    return Seed(nodes, inputs, np.asarray(sol.lengths, dtype=float))
+
+
+def _coarse(su: _Setup, rd: _Round, sd: Seed, directions: tuple[float, ...], th_end: float,
+            far: np.ndarray, tried: _Tried) -> Seed:
+    """The seed improved by a loose solve on :data:`COARSE_INTERVALS` (few, cheap
+    iterations do the global work), resampled to the planner's grid; the seed itself when
+    that solve fails."""
+    ocp = _build(su, rd, len(directions), COARSE_INTERVALS, _COARSE_OPTIONS)
+    polys = padded(su.pieces, rd.chosen, ocp.pieces, ocp.vertices, far)
+    coarse = _resampled(_as_solution(sd, directions), COARSE_INTERVALS)
+    w = _pack(su, ocp, coarse.nodes, coarse.inputs, coarse.lengths, polys, directions)
+    sol = _solve(su, rd, ocp, w, th_end, polys, directions)
+    tried.iterations += sol.iterations
+    if not sol.solver_success:
+        return sd
+    return _resampled(sol, ALLEY_INTERVALS)
+
+
+def _as_solution(sd: Seed, directions: tuple[float, ...]) -> AlleySolution:
+    return AlleySolution(w=np.zeros(0), directions=directions, nodes=tuple(sd.nodes),
+                         inputs=tuple(sd.inputs), lengths=tuple(float(x) for x in sd.lengths),
+                         return_status="seed", solver_success=False, iterations=0,
+                         solve_time_s=0.0)
 
 
 def _tighten(su: _Setup, rd: _Round, out: Outcome) -> bool:
-    """Tighten after a certificate shortfall; False when re-solving cannot help."""
+    """Tighten after a certificate shortfall (the OCP keeps its bounds at the nodes only);
+    False when re-solving cannot help."""
     yard = su.task.yard
     if "clearance" in out.failed and yard is not None:
         names = set(out.cert.blocking(su.task))
@@ -183,7 +252,9 @@ def _tighten(su: _Setup, rd: _Round, out: Outcome) -> bool:
     if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
         rd.z_max *= 1.0 - 10 * _Z_MARGIN
         rd.u_max *= 1.0 - 10 * _U_MARGIN
-    return "hitch" not in out.failed
+    if "hitch" in out.failed:  # the nodes' bound lowered by the certified excess
+        rd.hitch_max -= out.cert.max_hitch_rad - su.v.max_hitch_rad + _HITCH_STEP_RAD
+    return rd.hitch_max > 0.5 * su.v.max_hitch_rad
 
 
 def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tried) -> None:
@@ -193,33 +264,26 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
     far = corners.reshape(-1, 2).max(axis=0) + 200.0
     seed_th1 = float(sd.nodes[-1][-1, 2]) + math.pi  # the seed's branch of the slot heading
     th_end = seed_th1 + math.remainder(su.slot.heading_rad - seed_th1, 2 * math.pi)
+    if COARSE_INTERVALS:
+        sd = _coarse(su, rd, sd, directions, th_end, far, tried)
     nodes, inputs, lengths = sd.nodes, sd.inputs, sd.lengths
     w: np.ndarray | None = None
     ocp: AlleyOcp | None = None
-    t, r = su.task, su.task.min_radius_m
     for _ in range(_ROUNDS):
         new = _build(su, rd, len(directions))
         polys = padded(su.pieces, rd.chosen, new.pieces, new.vertices, far)
-        planes = np.vstack([rd.planes, np.tile([0.0, 0.0, 1e3],
-                                               (new.half_planes - rd.planes.shape[0], 1))])
         if w is None or new is not ocp:  # a new build: fresh separating lines
             if w is not None and ocp is not None:
                 nodes, inputs, lengths, _ = ocp.unpack(w)
-            lines = [init_lines(body_corners(node_states(x, d), su.v)[1:], polys)
-                     for x, d in zip(nodes, directions, strict=True)]
-            w = new.pack(nodes, inputs, lengths, lines)
+            w = _pack(su, new, nodes, inputs, lengths, polys, directions)
         ocp = new
-        p = ocp.parameters(su.v, r, (su.sigmas[1.0], su.sigmas[-1.0]),
-                           su.clearance + rd.margin, su.stop - su.offset, th_end, polys, planes,
-                           su.settings.weights.length, su.settings.weights.smoothness)
-        sol = ocp.solve(w, p, _start_node(su, directions[0]), su.v.max_hitch_rad,
-                        0.8 * math.radians(su.settings.end_hitch_deg), rd.z_max, rd.u_max)
+        sol = _solve(su, rd, ocp, w, th_end, polys, directions)
         tried.iterations += sol.iterations
         tried.last, tried.kept = sol, sorted({su.pieces[i].name for i in rd.chosen})
         if not sol.solver_success:
             return
         w = sol.w
-        out = certify_solution(sol, t, su.settings, su.sigmas, su.offset)
+        out = certify_solution(sol, su.task, su.settings, su.sigmas, su.offset)
         if tried.best is None or len(out.failed) <= len(tried.best[0].failed):
             tried.best = (out, sol)
         if not out.failed or not _tighten(su, rd, out):

@@ -20,11 +20,13 @@ from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Slot
 
-__all__ = ["SEED_SHAPES", "ZIG_M", "Seed", "init_lines", "seed", "yard_pieces"]
+__all__ = ["BACK_M", "SEED_SHAPES", "ZIG_M", "Seed", "init_lines", "seed", "yard_pieces"]
 
 SEED_SHAPES = ((54.0, 10.0), (40.0, 5.0), (70.0, 15.0))
 """Seed shapes (turn out of the slot in degrees, line after it in m), tried in order."""
 ZIG_M = 4.0
+BACK_M = 10.0
+"""Length of the straight reverse leg that a seed starting in reverse backs first (m)."""
 """Length of the straight back-and-forth legs a pull-up seed inserts (m)."""
 _OUT_M = 2.0
 _Z_SEED = 0.95  # seed curvatures a little inside the bound, so the seed is interior
@@ -115,7 +117,7 @@ def seed(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: in
     """The seed for legs of ``directions`` (see :func:`planner.alley_ocp.leg_directions`).
 
     Two legs: the Dubins path from the start to where the exit path (:func:`_exit_path`)
-    ends, then that path. A leading reverse leg backs the truck straight for :data:`ZIG_M`
+    ends, then that path. A leading reverse leg backs the truck straight for :data:`BACK_M`
     before the Dubins leg; a pull-up (forward, reverse, forward, reverse) backs straight from
     the cusp and drives the same line forward again, so IPOPT starts from the one-cusp
     manoeuvre and spreads the cusps where the apron has room.
@@ -128,10 +130,10 @@ def seed(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: in
     p0, h0 = np.zeros(2), task.start_heading_rad
     z0, psi0 = task.start_curvature * r, task.start_hitch_rad
     if directions[0] < 0:  # back up first, then the one-cusp seed from there
-        back = _straight_leg(p0, h0 + math.pi, ZIG_M, -1.0, psi0, r, v, n)
+        back = _straight_leg(p0, h0 + math.pi, BACK_M, -1.0, psi0, r, v, n)
         back[0, 3] = -z0
         legs.append(back)
-        lengths.append(ZIG_M)
+        lengths.append(BACK_M)
         p0, z0, psi0 = back[-1, :2], 0.0, float(back[-1, 4])
     fwd, l_f = _dubins_leg(p0, h0, z0, psi0, cusp, r, v, n)
     legs.append(fwd)

@@ -76,3 +76,34 @@ def test_legs_path_joins_the_legs_at_the_cusp() -> None:
     assert path.x[s.size - 1] == pytest.approx(5.0) and path.x[-1] == pytest.approx(0.0)
     # Heading is the direction of travel: 0 forward, ±180° reversing.
     assert abs(abs(path.heading[-1]) - np.pi) < 1e-9 and path.heading[0] == 0.0
+
+
+def test_track_a_backing_start_parks_through_every_cusp(tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]
+                                                        ) -> None:
+    # Facing the apron's wall: one cusp cannot dock (tests/planner/test_alley_pullups.py), the
+    # plan backs first; the tracker drives all three legs and stops at both cusps.
+    text = ALLEY_YAML.replace("start: {x_m: -30.0, y_m: 18.0, heading_deg: 0.0",
+                              "start: {x_m: -30.0, y_m: 26.0, heading_deg: 90.0")
+    assert "y_m: 26.0" in text
+    summary_path = tmp_path / "s.json"
+    assert main(["track", str(_write(tmp_path, text)), "--out", str(tmp_path), "--json",
+                 str(summary_path)]) == 0
+    assert "status   parked" in capsys.readouterr().out
+    summary = json.loads(summary_path.read_text())
+    tracking = summary["tracking"]
+    assert summary["parked"] is True and tracking["checks"]["no_contact"] is True
+    assert abs(tracking["final_lateral_error_m"]) <= 0.05
+    assert abs(tracking["final_heading_error_deg"]) <= 0.3
+    assert tracking["min_clearance_m"] >= 0.15
+    assert [leg["direction"] for leg in summary["plan"]["legs"]] == ["reverse", "forward",
+                                                                     "reverse"]
+    with (tmp_path / "trajectory.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    legs = [int(r["leg"]) for r in rows]
+    assert legs == sorted(legs) and set(legs) == {0, 1, 2}
+    for leg, phase in ((0, "reverse"), (1, "forward"), (2, "reverse")):
+        assert {r["phase"] for r in rows if r["leg"] == str(leg)} == {phase}
+    for leg in (1, 2):  # stood still at each cusp
+        cusp = next(i for i, r in enumerate(rows) if r["leg"] == str(leg))
+        assert abs(float(rows[cusp - 1]["speed_mps"])) <= 0.01

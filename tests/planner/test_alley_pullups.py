@@ -1,0 +1,93 @@
+"""The alley dock with more than one cusp (planner.alley): leg sequences, fewest legs first, and
+a start from which one cusp cannot work but a backing start does, certified."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planner import metrics
+from planner.alley import alley_end_errors
+from planner.alley_ocp import leg_directions
+from planner.plan import PlanResult, plan
+from planner.settings import PlanSettings, PlanTask
+from vehicle.params import VehicleParams
+from vehicle.yard import Slot, dock_yard
+
+SLOT = Slot(0.0, 0.0, 90.0, 3.6, 16.0)
+VEHICLE = VehicleParams()
+# Facing the apron's wall 10 m ahead (the tractor's front about 4.5 m from it): no forward
+# leg can turn at R_min before the wall, so every alley dock has to back first.
+WALL_START = (-30.0, 26.0, math.pi / 2)
+
+
+def _task(x: float, y: float, heading: float) -> PlanTask:
+    yard = dock_yard(SLOT, clearance_m=0.3, apron_depth_m=36.0, apron_half_width_m=60.0,
+                     left=3, right=3, occupied=(-3, -2, -1, 1, 2, 3))
+    return PlanTask(start_xy=(x, y), start_heading_rad=heading, goal_xy=(0.0, 30.0),
+                    goal_heading_rad=math.pi / 2, vehicle=VEHICLE, slot=SLOT, yard=yard)
+
+
+@pytest.mark.parametrize(("legs", "expected"), [(2, (1.0, -1.0)), (3, (-1.0, 1.0, -1.0)),
+                                                (4, (1.0, -1.0, 1.0, -1.0))])
+def test_leg_sequences_alternate_and_end_reversing(legs: int,
+                                                   expected: tuple[float, ...]) -> None:
+    assert leg_directions(legs) == expected
+
+
+def test_fewer_than_two_legs_is_no_alley_dock() -> None:
+    with pytest.raises(ValueError, match="at least 2 legs"):
+        leg_directions(1)
+
+
+@pytest.fixture(scope="module")
+def from_the_wall() -> tuple[PlanTask, PlanResult, PlanResult]:
+    task = _task(*WALL_START)
+    one = plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=2))
+    more = plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=4))
+    return task, one, more
+
+
+def test_one_cusp_cannot_dock_from_the_wall(
+        from_the_wall: tuple[PlanTask, PlanResult, PlanResult]) -> None:
+    _, one, _ = from_the_wall
+    assert not one.success and one.status == "infeasible"
+    assert "up to 2 legs" in one.reason and "one cusp" in one.reason
+
+
+def test_a_backing_start_docks_from_the_wall_certified(
+        from_the_wall: tuple[PlanTask, PlanResult, PlanResult]) -> None:
+    task, _, res = from_the_wall
+    assert res.success, res.reason
+    # fewest legs first: three legs certified, so four are not tried
+    assert [leg.direction for leg in res.legs] == ["reverse", "forward", "reverse"]
+    assert "2 cusps" in res.reason
+    assert res.clearance_m >= 0.3 and res.max_hitch_deg <= VEHICLE.max_hitch_deg
+    assert res.min_radius_m >= task.min_radius_m
+    assert res.length_m == pytest.approx(sum(leg.length_m for leg in res.legs))
+    sig_f = PlanSettings().sharpness_per_m2
+    sig_r = sig_f * VEHICLE.forward_speed_mps / VEHICLE.reverse_speed_mps
+    for leg in res.legs:
+        bound = sig_f if leg.direction == "forward" else sig_r
+        assert metrics.certified_max_curvature_rate(leg.curve).upper_per_m2 <= bound * (1 + 2e-3)
+    # each cusp joins the legs: position, both bodies' headings
+    for a, b in zip(res.legs[:-1], res.legs[1:], strict=True):
+        sa, sb = a.samples, b.samples
+        assert math.hypot(sa.x_m[-1] - sb.x_m[0], sa.y_m[-1] - sb.y_m[0]) < 1e-6
+        assert abs(math.remainder(sa.tractor_heading_rad[-1] - sb.tractor_heading_rad[0],
+                                  2 * math.pi)) < 1e-6
+        assert abs(sa.trailer_heading_rad[-1] - sb.trailer_heading_rad[0]) < 1e-9
+    # it starts where the truck stands, backing
+    s0 = res.legs[0].samples
+    assert math.hypot(s0.x_m[0] - WALL_START[0], s0.y_m[0] - WALL_START[1]) < 1e-6
+    assert abs(math.remainder(s0.tractor_heading_rad[0] - WALL_START[2], 2 * math.pi)) < 1e-6
+    last = res.legs[-1].samples
+    end = alley_end_errors(np.array([last.x_m[-1], last.y_m[-1], last.tractor_heading_rad[-1],
+                                     last.trailer_heading_rad[-1], 0.0]), SLOT, VEHICLE,
+                           task.stop_margin_m)
+    assert abs(end.lateral_m) <= 0.01 and abs(end.along_m) <= 0.01
+    assert abs(end.hitch_rad) <= math.radians(1.0)
+    # with pull-ups the violations are keyed per leg
+    assert {k.split(".")[0] for k in res.violations if "." in k} == {"leg0", "leg1", "leg2"}
