@@ -214,16 +214,21 @@ def _resampled(sol: AlleySolution, n: int) -> Seed:
 
 
 def _coarse(su: _Setup, rd: _Round, sd: Seed, directions: tuple[float, ...], th_end: float,
-            far: np.ndarray, tried: _Tried) -> Seed:
+            far: np.ndarray, tried: _Tried) -> Seed | None:
     """The seed improved by a loose solve on :data:`COARSE_INTERVALS` (few, cheap
     iterations do the global work), resampled to the planner's grid; the seed itself when
-    that solve fails."""
+    that solve stops without a solution, None when IPOPT finds the coarse problem infeasible
+    (its nodes keep the same bounds, fewer of them: the fine OCP is not tried, which saves its
+    costly infeasibility detection)."""
     ocp = _build(su, rd, len(directions), COARSE_INTERVALS, _COARSE_OPTIONS)
     polys = padded(su.pieces, rd.chosen, ocp.pieces, ocp.vertices, far)
     coarse = _resampled(_as_solution(sd, directions), COARSE_INTERVALS)
     w = _pack(su, ocp, coarse.nodes, coarse.inputs, coarse.lengths, polys, directions)
     sol = _solve(su, rd, ocp, w, th_end, polys, directions)
     tried.iterations += sol.iterations
+    if sol.return_status in _INFEASIBLE:
+        tried.last, tried.kept = sol, sorted({su.pieces[i].name for i in rd.chosen})
+        return None
     if not sol.solver_success:
         return sd
     return _resampled(sol, ALLEY_INTERVALS)
@@ -265,7 +270,10 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
     seed_th1 = float(sd.nodes[-1][-1, 2]) + math.pi  # the seed's branch of the slot heading
     th_end = seed_th1 + math.remainder(su.slot.heading_rad - seed_th1, 2 * math.pi)
     if COARSE_INTERVALS:
-        sd = _coarse(su, rd, sd, directions, th_end, far, tried)
+        improved = _coarse(su, rd, sd, directions, th_end, far, tried)
+        if improved is None:
+            return
+        sd = improved
     nodes, inputs, lengths = sd.nodes, sd.inputs, sd.lengths
     w: np.ndarray | None = None
     ocp: AlleyOcp | None = None
