@@ -24,6 +24,7 @@ on the same task, each from scratch: only its built solver is reused, built by a
 of the mirrored task. Its median wall and CPU times are printed beside the reference's.
 
     python benchmarks/bench_alley.py [--nodes N] [--repeats K] [--json PATH] [--apron-bisect]
+        [--apron-range LO HI] [--skip-planner]
 """
 
 from __future__ import annotations
@@ -359,14 +360,25 @@ def main() -> None:
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--apron-bisect", action="store_true",
                     help="also bisect the apron depth with the reference (slow)")
+    ap.add_argument("--apron-range", type=float, nargs=2, default=(8.0, 36.0),
+                    metavar=("LO", "HI"), help="bisection bracket: infeasible LO, feasible HI")
+    ap.add_argument("--skip-planner", action="store_true",
+                    help="only the reference (with --apron-bisect: only the bisection)")
     args = ap.parse_args()
+    out: dict[str, Any] = {}
+    if args.apron_bisect and args.skip_planner:
+        out["apron"] = apron_bisection(*args.apron_range, args.nodes)
+        print(f"reference one-cusp minimum apron: {out['apron']['min_apron_depth_m']:.2f} m")
+        if args.json:
+            args.json.write_text(json.dumps(out, indent=2))
+        return
     ref = reference(nodes=args.nodes)
-    out: dict[str, Any] = {"reference": {
+    out["reference"] = {
         "status": ref["status"], "ok": ref["ok"], "length_m": ref["length_m"],
         "forward_m": ref["lengths"][0], "reverse_m": ref["lengths"][1],
         "time_s": ref["time_s"], "iterations": ref["iterations"],
         "clearance_m": ref["clearance_m"], "max_hitch_deg": ref["max_hitch_deg"],
-        "nodes_per_leg": args.nodes}}
+        "nodes_per_leg": args.nodes}
     r = out["reference"]
     print(f"reference OCP ({args.nodes} intervals/leg): {r['status']}, "
           f"L = {r['length_m']:.2f} m (forward {r['forward_m']:.2f}, reverse {r['reverse_m']:.2f})"
@@ -384,7 +396,7 @@ def main() -> None:
     print(f"ratios planner / reference: length {out['ratio_length']:.4f}, "
           f"time {out['ratio_time']:.3f}")
     if args.apron_bisect:
-        out["apron"] = apron_bisection(8.0, 36.0, args.nodes)
+        out["apron"] = apron_bisection(*args.apron_range, args.nodes)
         print(f"reference one-cusp minimum apron: {out['apron']['min_apron_depth_m']:.2f} m")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
