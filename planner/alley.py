@@ -86,6 +86,8 @@ _IPOPT_OPTIONS: dict[str, Any] = {"ipopt.mu_strategy": "monotone", "ipopt.mu_ini
 barrier and iterates allowed close to their bounds take fewer iterations than the adaptive
 barrier from the default interior push (``benchmarks/bench_alley.py`` measures it)."""
 _COARSE_OPTIONS = {**_IPOPT_OPTIONS, "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-2}
+_COARSE_MAX_ITER = 150
+_MAX_INTERVALS = 96
 _ROUNDS = 4
 _HITCH_STEP_RAD = math.radians(0.5)
 _INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
@@ -132,6 +134,7 @@ class _Round:
     chosen: list[int]
     planes: np.ndarray
     hitch_max: float
+    intervals: int
     margin: float = MARGIN_M
     z_max: float = 1.0 - _Z_MARGIN
     u_max: float = 1.0 - _U_MARGIN
@@ -167,18 +170,18 @@ def _pruned(su: _Setup, corners: np.ndarray) -> _Round:
     within = su.clearance + PRUNE_M
     chosen = near(su.pieces, corners, within) if su.pieces else []
     reach = (corners.reshape(-1, 2) @ su.planes[:, :2].T - su.planes[:, 2]).max(axis=0)
-    return _Round(chosen, su.planes[reach >= -within], su.v.max_hitch_rad)
+    return _Round(chosen, su.planes[reach >= -within], su.v.max_hitch_rad, ALLEY_INTERVALS)
 
 
 def _build(su: _Setup, rd: _Round, legs: int, intervals: int | None = None,
-           options: dict[str, Any] | None = None) -> AlleyOcp:
+           options: dict[str, Any] | None = None, max_iter: int | None = None) -> AlleyOcp:
     k_obs = bucket(max(len(rd.chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
     n_v = bucket(max([su.pieces[i].vertices.shape[0] for i in rd.chosen] + [3]), (4, 8, 16))
     n_h = bucket(max(rd.planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
     s = su.settings
-    return get_alley_ocp(intervals or ALLEY_INTERVALS, k_obs, n_v, s.cusp_steering == "continuous",
-                         s.max_iter, {**(options or _IPOPT_OPTIONS), **s.solver_options}, n_h,
-                         legs=legs)
+    return get_alley_ocp(intervals or rd.intervals, k_obs, n_v, s.cusp_steering == "continuous",
+                         min(s.max_iter, max_iter or s.max_iter),
+                         {**(options or _IPOPT_OPTIONS), **s.solver_options}, n_h, legs=legs)
 
 
 def _solve(su: _Setup, rd: _Round, ocp: AlleyOcp, w: np.ndarray, th_end: float,
@@ -220,7 +223,7 @@ def _coarse(su: _Setup, rd: _Round, sd: Seed, directions: tuple[float, ...], th_
     that solve stops without a solution, None when IPOPT finds the coarse problem infeasible
     (its nodes keep the same bounds, fewer of them: the fine OCP is not tried, which saves its
     costly infeasibility detection)."""
-    ocp = _build(su, rd, len(directions), COARSE_INTERVALS, _COARSE_OPTIONS)
+    ocp = _build(su, rd, len(directions), COARSE_INTERVALS, _COARSE_OPTIONS, _COARSE_MAX_ITER)
     polys = padded(su.pieces, rd.chosen, ocp.pieces, ocp.vertices, far)
     coarse = _resampled(_as_solution(sd, directions), COARSE_INTERVALS)
     w = _pack(su, ocp, coarse.nodes, coarse.inputs, coarse.lengths, polys, directions)
@@ -231,7 +234,7 @@ def _coarse(su: _Setup, rd: _Round, sd: Seed, directions: tuple[float, ...], th_
         return None
     if not sol.solver_success:
         return sd
-    return _resampled(sol, ALLEY_INTERVALS)
+    return _resampled(sol, rd.intervals)
 
 
 def _as_solution(sd: Seed, directions: tuple[float, ...]) -> AlleySolution:
@@ -257,6 +260,11 @@ def _tighten(su: _Setup, rd: _Round, out: Outcome) -> bool:
     if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
         rd.z_max *= 1.0 - 10 * _Z_MARGIN
         rd.u_max *= 1.0 - 10 * _U_MARGIN
+    if any(k.startswith("end_") for k in out.failed):
+        # the OCP's RK4 trailer and the certified one part at the end: a finer grid
+        if rd.intervals >= _MAX_INTERVALS:
+            return False
+        rd.intervals = min(2 * rd.intervals, _MAX_INTERVALS)
     if "hitch" in out.failed:  # the nodes' bound lowered by the certified excess
         rd.hitch_max -= out.cert.max_hitch_rad - su.v.max_hitch_rad + _HITCH_STEP_RAD
     return rd.hitch_max > 0.5 * su.v.max_hitch_rad
@@ -283,6 +291,10 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
         if w is None or new is not ocp:  # a new build: fresh separating lines
             if w is not None and ocp is not None:
                 nodes, inputs, lengths, _ = ocp.unpack(w)
+                if new.n != ocp.n:
+                    sd = _resampled(_as_solution(Seed(nodes, inputs, lengths), directions),
+                                    new.n)
+                    nodes, inputs, lengths = sd.nodes, sd.inputs, sd.lengths
             w = _pack(su, new, nodes, inputs, lengths, polys, directions)
         ocp = new
         sol = _solve(su, rd, ocp, w, th_end, polys, directions)
