@@ -23,9 +23,9 @@ VEHICLE = VehicleParams()
 WALL_START = (-30.0, 26.0, math.pi / 2)
 
 
-def _task(x: float, y: float, heading: float) -> PlanTask:
-    yard = dock_yard(SLOT, clearance_m=0.3, apron_depth_m=36.0, apron_half_width_m=60.0,
-                     left=3, right=3, occupied=(-3, -2, -1, 1, 2, 3))
+def _task(x: float, y: float, heading: float, apron_depth_m: float = 36.0) -> PlanTask:
+    yard = dock_yard(SLOT, clearance_m=0.3, apron_depth_m=apron_depth_m,
+                     apron_half_width_m=60.0, left=3, right=3, occupied=(-3, -2, -1, 1, 2, 3))
     return PlanTask(start_xy=(x, y), start_heading_rad=heading, goal_xy=(0.0, 30.0),
                     goal_heading_rad=math.pi / 2, vehicle=VEHICLE, slot=SLOT, yard=yard)
 
@@ -91,3 +91,16 @@ def test_a_backing_start_docks_from_the_wall_certified(
     assert abs(end.hitch_rad) <= math.radians(1.0)
     # with pull-ups the violations are keyed per leg
     assert {k.split(".")[0] for k in res.violations if "." in k} == {"leg0", "leg1", "leg2"}
+
+
+def test_a_long_reverse_leg_is_re_solved_on_a_finer_grid() -> None:
+    # Facing the wall 18 m out of a 60 m apron: one cusp docks with a reverse leg of ~62 m. On
+    # the planner's first grid the OCP's RK4 trailer ends centimetres from the certified one
+    # (reversing amplifies the difference); the end shortfall must refine the grid, not be
+    # reported as infeasible.
+    res = plan(_task(-30.0, 18.0, math.pi / 2, apron_depth_m=60.0),
+               PlanSettings(manoeuvre="alley-dock", max_legs=2))
+    assert res.success, res.reason
+    assert res.violations["end_position"] <= 0.01
+    assert res.legs[-1].direction == "reverse" and res.legs[-1].length_m > 40.0
+    assert res.clearance_m >= 0.3
