@@ -87,7 +87,7 @@ barrier and iterates allowed close to their bounds take fewer iterations than th
 barrier from the default interior push (``benchmarks/bench_alley.py`` measures it)."""
 _COARSE_OPTIONS = {**_IPOPT_OPTIONS, "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-2}
 _COARSE_MAX_ITER = 150
-_MAX_INTERVALS = 96
+_MAX_INTERVALS = 2 * ALLEY_INTERVALS
 _ROUNDS = 4
 _HITCH_STEP_RAD = math.radians(0.5)
 _INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
@@ -260,11 +260,11 @@ def _tighten(su: _Setup, rd: _Round, out: Outcome) -> bool:
     if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
         rd.z_max *= 1.0 - 10 * _Z_MARGIN
         rd.u_max *= 1.0 - 10 * _U_MARGIN
-    if any(k.startswith("end_") for k in out.failed):
-        # the OCP's RK4 trailer and the certified one part at the end: a finer grid
+    if {"end_position", "end_trailer_heading"} & set(out.failed):
+        # the OCP's RK4 trailer and the certified one part at the end: a finer grid, once
         if rd.intervals >= _MAX_INTERVALS:
             return False
-        rd.intervals = min(2 * rd.intervals, _MAX_INTERVALS)
+        rd.intervals = _MAX_INTERVALS
     if "hitch" in out.failed:  # the nodes' bound lowered by the certified excess
         rd.hitch_max -= out.cert.max_hitch_rad - su.v.max_hitch_rad + _HITCH_STEP_RAD
     return rd.hitch_max > 0.5 * su.v.max_hitch_rad
