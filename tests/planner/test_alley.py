@@ -13,6 +13,7 @@ from planner.alley import alley_end_errors
 from planner.legs import arc_parameters
 from planner.plan import PlanResult, plan
 from planner.settings import PlanSettings, PlanTask
+from planner.verify import certified_rate
 from vehicle.geometry import tractor_polygon, trailer_polygon
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
@@ -65,9 +66,11 @@ def test_dock_alley_plans_one_cusp_certified(docked: tuple[PlanTask, PlanResult]
     # the reverse leg's sharpness may exceed the forward bound, never the reverse one
     sig_f = task.sharpness_per_m2
     sig_r = sig_f * VEHICLE.forward_speed_mps / VEHICLE.reverse_speed_mps
-    rates = [metrics.certified_max_curvature_rate(leg.curve).upper_per_m2 for leg in res.legs]
-    assert rates[0] <= sig_f * (1 + 2e-3)
-    assert rates[1] <= sig_r * (1 + 2e-3)
+    # the certificate refined where the coarse bound cannot decide (planner.verify)
+    rates = [certified_rate(leg.curve, sig)
+             for leg, sig in zip(res.legs, (sig_f, sig_r), strict=True)]
+    assert rates[0] <= sig_f  # certified, no slack
+    assert rates[1] <= sig_r
 
 
 def test_dock_alley_ends_in_the_slot(docked: tuple[PlanTask, PlanResult]) -> None:
