@@ -22,7 +22,7 @@ import numpy as np
 
 from planner.plan import PlanResult, plan
 from planner.settings import Manoeuvre, PlanSettings, PlanTask
-from scenarios.commands.arguments import add_scenario_arguments
+from scenarios.commands.arguments import add_output_arguments, add_scenario_arguments
 from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
 from scenarios.plots.plan import leg_states
 from scenarios.spec.convert import plan_settings, plan_task
@@ -74,10 +74,8 @@ class Probe:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the scenario, ``--set``, ``--json``, ``--out``, ``--limit-m`` and ``--low-m``."""
     add_scenario_arguments(parser)
-    parser.add_argument("--json", type=Path, default=None, metavar="PATH",
-                        help="write the result as JSON to PATH")
-    parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
-                        help="directory for the figure of the manoeuvre at the minimum")
+    add_output_arguments(parser, "write the result as JSON to PATH",
+                         "directory for the figure of the manoeuvre at the minimum")
     parser.add_argument("--limit-m", type=float, default=DEFAULT_LIMIT_M, metavar="M",
                         help=f"deepest apron tried (default {DEFAULT_LIMIT_M:g} m)")
     parser.add_argument("--low-m", type=float, default=None, metavar="M",

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
 from planner.plan import PlanResult, plan
 from planner.settings import PlanSettings, PlanTask
-from scenarios.commands.arguments import add_scenario_arguments
+from scenarios.commands.arguments import add_output_arguments, add_scenario_arguments
 from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
 from scenarios.spec.convert import plan_settings, plan_task
 from scenarios.spec.loader import load
@@ -20,10 +19,8 @@ __all__ = ["add_arguments", "format_table", "plan_and_report", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the scenario, ``--set``, ``--json PATH`` and ``--out DIR``."""
     add_scenario_arguments(parser)
-    parser.add_argument("--json", type=Path, default=None, metavar="PATH",
-                        help="write the plan summary as JSON to PATH")
-    parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
-                        help="directory for the figures (default out)")
+    add_output_arguments(parser, "write the plan summary as JSON to PATH",
+                         "directory for the figures (default out)")
 
 
 def _f(v: float, fmt: str) -> str:

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import TYPE_CHECKING
 
-from scenarios.commands.arguments import add_scenario_arguments
+from scenarios.commands.arguments import add_output_arguments, add_scenario_arguments
 from scenarios.io import track_files
 from scenarios.io.outputs import check_writable_file, prepare_out_dir
 from scenarios.spec.loader import load
@@ -21,10 +20,8 @@ __all__ = ["add_arguments", "print_plan", "print_track", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The scenario, ``--set``, ``--json PATH``, ``--out DIR`` and ``--gif``."""
     add_scenario_arguments(parser)
-    parser.add_argument("--json", type=Path, default=None, metavar="PATH",
-                        help="also write summary.json to PATH")
-    parser.add_argument("--out", type=Path, default=Path("out"),
-                        help="output directory (default out)")
+    add_output_arguments(parser, "also write summary.json to PATH",
+                         "output directory (default out)", out_metavar=None)
     parser.add_argument("--gif", action="store_true", help="also write animation.gif")
 
 
