@@ -7,6 +7,7 @@ import csv
 import json
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,11 +20,11 @@ ALLEY_YAML = (resources.files("scenarios") / "library" / "dock-alley.yaml").read
     encoding="utf-8")
 
 
-def test_track_dock_alley_parks_and_writes_legs(tmp_path: Path,
-                                                capsys: pytest.CaptureFixture[str]) -> None:
-    summary_path = tmp_path / "s.json"
-    assert main(["track", "dock-alley", "--out", str(tmp_path), "--json",
-                 str(summary_path)]) == 0
+def _track_parked(scenario: str, out: Path, capsys: pytest.CaptureFixture[str]
+                  ) -> tuple[dict[str, Any], list[dict[str, str]]]:
+    """``semipark track`` parks within the issue's targets: the summary and the CSV rows."""
+    summary_path = out / "s.json"
+    assert main(["track", scenario, "--out", str(out), "--json", str(summary_path)]) == 0
     assert "status   parked" in capsys.readouterr().out
     summary = json.loads(summary_path.read_text())
     tracking = summary["tracking"]
@@ -31,9 +32,14 @@ def test_track_dock_alley_parks_and_writes_legs(tmp_path: Path,
     assert abs(tracking["final_lateral_error_m"]) <= 0.05
     assert abs(tracking["final_heading_error_deg"]) <= 0.3
     assert tracking["min_clearance_m"] >= 0.15
+    with (out / "trajectory.csv").open() as handle:
+        return summary, list(csv.DictReader(handle))
+
+
+def test_track_dock_alley_parks_and_writes_legs(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    summary, rows = _track_parked("dock-alley", tmp_path, capsys)
     assert [leg["direction"] for leg in summary["plan"]["legs"]] == ["forward", "reverse"]
-    with (tmp_path / "trajectory.csv").open() as handle:
-        rows = list(csv.DictReader(handle))
     legs = [int(r["leg"]) for r in rows]
     assert legs == sorted(legs) and set(legs) == {0, 1}
     assert {r["phase"] for r in rows if r["leg"] == "0"} == {"forward"}
@@ -86,20 +92,9 @@ def test_track_a_backing_start_parks_through_every_cusp(tmp_path: Path,
     text = ALLEY_YAML.replace("start: {x_m: -30.0, y_m: 18.0, heading_deg: 0.0",
                               "start: {x_m: -30.0, y_m: 26.0, heading_deg: 90.0")
     assert "y_m: 26.0" in text
-    summary_path = tmp_path / "s.json"
-    assert main(["track", str(_write(tmp_path, text)), "--out", str(tmp_path), "--json",
-                 str(summary_path)]) == 0
-    assert "status   parked" in capsys.readouterr().out
-    summary = json.loads(summary_path.read_text())
-    tracking = summary["tracking"]
-    assert summary["parked"] is True and tracking["checks"]["no_contact"] is True
-    assert abs(tracking["final_lateral_error_m"]) <= 0.05
-    assert abs(tracking["final_heading_error_deg"]) <= 0.3
-    assert tracking["min_clearance_m"] >= 0.15
+    summary, rows = _track_parked(str(_write(tmp_path, text)), tmp_path, capsys)
     assert [leg["direction"] for leg in summary["plan"]["legs"]] == ["reverse", "forward",
                                                                      "reverse"]
-    with (tmp_path / "trajectory.csv").open() as handle:
-        rows = list(csv.DictReader(handle))
     legs = [int(r["leg"]) for r in rows]
     assert legs == sorted(legs) and set(legs) == {0, 1, 2}
     for leg, phase in ((0, "reverse"), (1, "forward"), (2, "reverse")):
