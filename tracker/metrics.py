@@ -114,6 +114,19 @@ def thin_by_distance(states: np.ndarray, lengths: Any, spacing_m: float = 0.2) -
     return np.array(keep)
 
 
+def _forward_cross_track(points: np.ndarray, reference: Reference) -> np.ndarray:
+    """Distance of forward-driven tractor positions to the planned forward path: with legs,
+    the nearest forward leg's (a manoeuvre may back first, so the first leg is not it)."""
+    if not points.size:
+        return np.zeros(0)
+    forward = [leg for leg in reference.legs if leg.direction == "forward"]
+    paths = ([np.column_stack([leg.x, leg.y]) for leg in forward] if reference.legs
+             else [np.column_stack([reference.path.x, reference.path.y])])
+    if not paths:
+        return np.zeros(0)
+    return np.min([point_to_polyline_distance(points, xy) for xy in paths], axis=0)
+
+
 def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phases: np.ndarray,
                     solve_times: np.ndarray, fallbacks: np.ndarray, reference: Reference,
                     phase_end: dict[str, int], envelope: BaseGeometry | None,
@@ -141,9 +154,7 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
     slot = reference.slot
     fwd = np.flatnonzero(phases == "forward")
     fwd_states = states[np.append(fwd, fwd[-1] + 1)] if fwd.size else states[:0]
-    path_xy = np.column_stack([reference.path.x, reference.path.y])
-    cross = (point_to_polyline_distance(fwd_states[:, :2], path_xy) if fwd_states.size
-             else np.zeros(0))
+    cross = _forward_cross_track(fwd_states[:, :2], reference)
     goal = reference.goal
     if "forward" in phase_end:
         xf = states[phase_end["forward"]]

@@ -95,6 +95,8 @@ def test_track_a_backing_start_parks_through_every_cusp(tmp_path: Path,
     summary, rows = _track_parked(str(_write(tmp_path, text)), tmp_path, capsys)
     assert [leg["direction"] for leg in summary["plan"]["legs"]] == ["reverse", "forward",
                                                                      "reverse"]
+    # measured against the forward leg, not the first (backing) one
+    assert summary["tracking"]["forward_max_cross_track_m"] <= 0.10
     legs = [int(r["leg"]) for r in rows]
     assert legs == sorted(legs) and set(legs) == {0, 1, 2}
     for leg, phase in ((0, "reverse"), (1, "forward"), (2, "reverse")):
