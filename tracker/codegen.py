@@ -170,15 +170,14 @@ def build(functions: Sequence[ca.Function], name: str, cache: Path | None = None
             return _load(library, functions), library
         except Exception:  # stale or corrupted: rebuilt below, never a crash
             library.unlink(missing_ok=True)
-    try:
+    try:  # the sources are generated inside the cache: creating their directory proves it
         cache.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=cache, prefix=".write-test-"):
-            pass
+        workdir = tempfile.TemporaryDirectory(dir=cache, prefix=".gen-")
     except OSError as exc:
         raise CompileError(f"cache directory {cache}: cannot write there "
                            f"({exc.strerror or exc}); set {CACHE_ENV} to a writable "
                            f"directory") from None
-    with tempfile.TemporaryDirectory(dir=cache, prefix=".gen-") as tmp:
+    with workdir as tmp:
         sources = [generate(functions, name, Path(tmp), transform)]
         for file, body in extra.items():
             (Path(tmp) / file).write_text(body, encoding="utf-8")
