@@ -3,8 +3,8 @@
 The first ``settings.starts`` Dubins words are solved by :class:`planner.smooth_ocp.SmoothOcp`
 (from the word smoothed at the sharpness limit; a failed start is retried by sharpness
 homotopy); a later word is skipped while it cannot beat the best objective so far. The best
-two solutions become G2 chains of Hermite quintics with fitted legs (or first one per OCP
-interval in closed form, with :data:`CLOSED_FORM_FIRST`), certified in the task's own frame. If a
+two solutions become G2 chains of Hermite quintics, first one per OCP interval in closed form
+(:data:`CLOSED_FORM_FIRST`), else with fitted legs, certified in the task's own frame. If a
 certificate fails on curvature or sharpness only, the OCP's bounds are tightened by the
 certified shortfall and it is re-solved warm (and the fitted pieces are shortened). If no
 chain passes, the remaining words are tried in order of length: a word may have no smooth
@@ -36,11 +36,9 @@ OCP_U_MARGIN = 1e-3
 """... and (dκ/ds)/σ_max by ``1 - OCP_U_MARGIN``."""
 OCP_ROUNDS = 3
 """Certificates per OCP solution (each failed one tightens the bounds and re-solves)."""
-CLOSED_FORM_FIRST = False
+CLOSED_FORM_FIRST = True
 """Certify :func:`~planner.smooth_ocp.hermite_chain` (one quintic per OCP interval, no fit)
-before the fitted chain. It follows the OCP's curvature more closely and certifies every
-paper and envelope task, but off until the yard OCP converges from the open-plane plan it
-then seeds (``tests/planner/test_yard_plan.py``, the box deep in the path)."""
+before the fitted chain: it follows the OCP's curvature more closely and costs no fit."""
 _MAX_SPAN = 24
 """Longest piece of the first chain (OCP intervals); halved in every tightening round."""
 

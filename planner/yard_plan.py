@@ -16,6 +16,7 @@ distance starts from one the seed already meets.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -144,12 +145,61 @@ def _seed(ocp: YardOcp, nodes: np.ndarray, u: np.ndarray, total: float, polys: n
 
 def plan_in_yard(task: PlanTask, planner: Planner, open_plane: PlanResult,
                  traces: list[LegTrace], cert: ManoeuvreCertificate, t0: float) -> PlanResult:
-    """Re-plan the forward curve around the yard (module docstring); never raises."""
+    """Re-plan the forward curve around the yard (module docstring); never raises.
+
+    When the open-plane curve's family cannot clear the yard (an obstacle deep in its path
+    that it cannot swing round), the yard OCP is seeded again from the open-plane plan along
+    each other Dubins word, shortest first (:func:`_other_words`), until one certifies.
+    """
+    assert task.yard is not None and task.vehicle is not None and open_plane.curve is not None
+    if not _controllable(cert, open_plane.length_m):
+        return _with_legs(open_plane, traces, cert, task, t0)
+    best, done = _rounds(task, planner, open_plane, traces, cert, t0)
+    for seed in ([] if done else _other_words(task, planner, open_plane, t0)):
+        seed_traces = _traces(seed, task)
+        found, done = _rounds(task, planner, seed, seed_traces, certify_legs(seed_traces, task),
+                              t0, best[1].iterations)
+        if done or found[0].clearance_m > best[0].clearance_m:
+            best = found
+        if done:
+            break
+    c, res, tr = best
+    return _with_legs(res, tr, c, task, t0)
+
+
+def _other_words(task: PlanTask, planner: Planner, open_plane: PlanResult, t0: float
+                 ) -> Iterator[PlanResult]:
+    """Certified open-plane plans along the Dubins words other than ``open_plane``'s, shortest
+    first (each in the task's frame); words that do not certify are skipped."""
+    from planner.g2_plan import Frame, plan_g2_hybrid
+    from planner.plan import _dubins_paths
+
+    offset = np.array(task.start_xy)
+    local = task.pinned(start_xy=(0.0, 0.0), yard=None, slot=None, vehicle=None,
+                        goal_xy=(task.goal_xy[0] - offset[0], task.goal_xy[1] - offset[1]))
+    paths = _dubins_paths(local)
+    lower = paths[0].total_length
+    for path in paths:
+        if path.word == open_plane.dubins_word and abs(path.total_length - lower) < 1e-9:
+            continue
+        search = plan_g2_hybrid(planner.smooth_ocp(), local, planner.settings, [path], lower,
+                                t0, Frame(task, offset))
+        if search.result is not None and search.result.success and \
+                search.result.length_m > open_plane.length_m * (1.0 + 1e-3):
+            yield search.result
+
+
+def _rounds(task: PlanTask, planner: Planner, open_plane: PlanResult, traces: list[LegTrace],
+            cert: ManoeuvreCertificate, t0: float, spent: int = 0
+            ) -> tuple[tuple[ManoeuvreCertificate, PlanResult, list[LegTrace]], bool]:
+    """The yard OCP seeded from ``open_plane``, certified and tightened (module docstring).
+
+    Returns the best (certificate, result, traces) reached and whether it passed.
+    """
     assert task.yard is not None and task.vehicle is not None and open_plane.curve is not None
     vehicle, yard = task.vehicle, task.yard
     settings = planner.settings
-    if not _controllable(cert, open_plane.length_m):
-        return _with_legs(open_plane, traces, cert, task, t0)
+    best = (cert, open_plane, traces)
     offset = np.array(task.start_xy)
     local = task.pinned(start_xy=(0.0, 0.0), yard=None, slot=None, vehicle=None,
                         goal_xy=(task.goal_xy[0] - offset[0], task.goal_xy[1] - offset[1]))
@@ -160,7 +210,7 @@ def plan_in_yard(task: PlanTask, planner: Planner, open_plane: PlanResult,
     seed_corners = body_corners(traces[0].states - np.r_[offset, 0, 0, 0], vehicle)
     chosen = near(pieces, seed_corners[::4], yard.clearance_m + PRUNE_M)
     if not chosen:
-        return _with_legs(open_plane, traces, cert, task, t0)
+        return best, False
     n = YARD_INTERVALS
     nodes, du, total = _seed_nodes(open_plane.curve.to_bezier().translated(-offset), traces[0],
                                    n, r_min)
@@ -169,8 +219,7 @@ def plan_in_yard(task: PlanTask, planner: Planner, open_plane: PlanResult,
                                                2 * math.pi)
     far = seed_corners.reshape(-1, 2).max(axis=0) + 100.0
     margin, z_max, u_max = MARGIN_M, 1.0 - _Z_MARGIN, 1.0 - _U_MARGIN
-    best = (cert, open_plane, traces)
-    iterations = open_plane.iterations
+    iterations = open_plane.iterations + spent
     ocp: YardOcp | None = None
     w = np.zeros(0)
     gap = -math.inf
@@ -199,7 +248,7 @@ def plan_in_yard(task: PlanTask, planner: Planner, open_plane: PlanResult,
         if c.clearance_m > best[0].clearance_m:
             best = (c, res, tr)
         if res.success and not c.failed(task):
-            return _with_legs(res, tr, c, task, t0)
+            return (c, res, tr), True
         if "clearance" in c.failed(task):
             if not _controllable(c, res.length_m):
                 break
@@ -211,8 +260,8 @@ def plan_in_yard(task: PlanTask, planner: Planner, open_plane: PlanResult,
         if not res.success:  # radius or sharpness: more room for the quintic fit
             z_max *= 1.0 - 10 * _Z_MARGIN
             u_max *= 1.0 - 10 * _U_MARGIN
-    c, res, tr = best
-    return _with_legs(replace(res, iterations=iterations), tr, c, task, t0)
+    c, res, _tr = best
+    return (c, replace(res, iterations=iterations), best[2]), False
 
 
 def _solve(ocp: YardOcp, w: np.ndarray, local: PlanTask, settings: PlanSettings, sigma: float,
