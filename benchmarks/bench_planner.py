@@ -185,9 +185,9 @@ def _clocked(fn: Callable[..., T], *args: object) -> tuple[T, float]:
 def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     """A complete hybrid/g2 plan() beside one solve of its arc-length OCP, interleaved in the
     same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
-    first start: in the start's frame, from the Dubins word of the bound, smoothed. ``closed``
-    is the same plan() with the closed-form chain certified first
-    (``planner.g2_plan.CLOSED_FORM_FIRST``). The last columns say where the time goes, each
+    first start: in the start's frame, from the Dubins word of the bound, smoothed. ``fitted``
+    is the same plan() with only the fitted chains certified
+    (``planner.g2_plan.CLOSED_FORM_FIRST`` off). The last columns say where the time goes, each
     measured alone in the same run: the fitted chain of the first solution, the closed-form
     chain, and the certificate of the closed-form chain."""
     from dataclasses import replace
@@ -200,7 +200,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     settings = PlanSettings()
     planner = planner_for(settings)
     print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
-    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'closed ms':>9} {'ratio':>6} "
+    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'fitted ms':>9} {'ratio':>6} "
           f"{'fit ms':>7} {'closed':>6} {'cert ms':>7}  target <= 1.2")
     default = g2_plan.CLOSED_FORM_FIRST
     for h in headings:
@@ -218,7 +218,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
                                     bound, bound.total_length)
             times["ocp"].append(dt)
             times["plan"].append(_clocked(plan, task, settings)[1])
-            g2_plan.CLOSED_FORM_FIRST = True
+            g2_plan.CLOSED_FORM_FIRST = not default
             times["closed"].append(_clocked(plan, task, settings)[1])
             g2_plan.CLOSED_FORM_FIRST = default
             times["fit"].append(_clocked(quintic_chain, sol, local, local.sharpness_per_m2)[1])
