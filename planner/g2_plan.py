@@ -137,7 +137,7 @@ def _certify(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, sol: OcpSol
     sigma = task.sharpness_per_m2
     world = frame.task
     if CLOSED_FORM_FIRST:
-        direct = frame.place(hermite_chain(sol, task))
+        direct = hermite_chain(sol, task, offset=frame.offset)
         check = verify(direct, world, "g2", sigma, lower)
         if not check.failed:
             return succeed(world, settings, sol.return_status, direct, check, lower,

@@ -147,6 +147,8 @@ def _derivative(c: np.ndarray, magnitude: bool = False) -> np.ndarray:
 
 def _by_degree(ps: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
     """Pieces grouped by degree: ``(indices, stacked control points)`` per degree."""
+    if all(p.shape[0] == ps[0].shape[0] for p in ps):  # the common case: one stack
+        return [(np.arange(len(ps)), np.stack(ps))]
     degrees = np.array([p.shape[0] for p in ps])
     return [(idx, np.stack([ps[i] for i in idx]))
             for idx in (np.flatnonzero(degrees == d) for d in np.unique(degrees))]
@@ -202,6 +204,14 @@ class _Bound:
     cusp: bool
 
 
+def _stack_elevated(rows: list[np.ndarray]) -> np.ndarray:
+    """Rows of Bernstein coefficients, each elevated to the highest degree, stacked."""
+    size = max(r.size for r in rows)
+    if all(r.size == size for r in rows):
+        return np.stack(rows)
+    return np.stack([_bern_elevate(r, size - 1) for r in rows])
+
+
 def _certify_ratio(
     num: list[np.ndarray],
     den: list[np.ndarray],
@@ -222,10 +232,7 @@ def _certify_ratio(
     and its bound kept; the others are halved. The result is the largest retired or live
     bound, so it is rigorous even if the tolerance is not met within the limits.
     """
-    deg_a = max(a.size for a in num) - 1
-    deg_d = max(d.size for d in den) - 1
-    A = np.stack([_bern_elevate(a, deg_a) for a in num])
-    D = np.stack([_bern_elevate(d, deg_d) for d in den])
+    A, D = _stack_elevated(num), _stack_elevated(den)
     ea = np.asarray(num_err, dtype=float).copy()
     ed = np.asarray(den_err, dtype=float).copy()
     seg = np.arange(len(num), dtype=float)

@@ -387,8 +387,8 @@ def _exact_ends(sol: OcpSolution, task: PlanTask, end_curvature: float) -> np.nd
     return nodes
 
 
-def hermite_chain(sol: OcpSolution, task: PlanTask, end_curvature: float = 0.0
-                  ) -> PiecewiseBezier:
+def hermite_chain(sol: OcpSolution, task: PlanTask, end_curvature: float = 0.0,
+                  offset: np.ndarray | None = None) -> PiecewiseBezier:
     """One G2 Hermite quintic per OCP interval, in closed form from the nodes.
 
     The legs are all h/5 (h = L/N, the interval's arc length): then the quintic's first and
@@ -396,9 +396,12 @@ def hermite_chain(sol: OcpSolution, task: PlanTask, end_curvature: float = 0.0
     κ times the normal, scaled by h), so the piece follows the interval's clothoid to high
     order in h without any fit. The chain is G2 by construction with the task's exact end
     poses; the certificate decides whether it keeps the bounds (:func:`quintic_chain` fits
-    longer pieces when it does not).
+    longer pieces when it does not). ``offset`` (x, y) builds the chain moved by it (the
+    task's own frame when ``sol`` was solved with the start at the origin).
     """
     nodes = _exact_ends(sol, task, end_curvature)
+    if offset is not None:
+        nodes[:, :2] += offset
     n = nodes.shape[0] - 1
     a, b = np.arange(n), np.arange(1, n + 1)
     ends = _Ends(nodes[a, :2], nodes[a, 2], nodes[a, 3], nodes[b, :2], nodes[b, 2],
