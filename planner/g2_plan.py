@@ -39,6 +39,9 @@ OCP_ROUNDS = 3
 CLOSED_FORM_FIRST = True
 """Certify :func:`~planner.smooth_ocp.hermite_chain` (one quintic per OCP interval, no fit)
 before the fitted chain: it follows the OCP's curvature more closely and costs no fit."""
+SMOOTHING_ESTIMATE = True
+"""Defer a later start also when its word plus the length the sharpness bound added to the
+first solved word would not beat the best objective."""
 _MAX_SPAN = 24
 """Longest piece of the first chain (OCP intervals); halved in every tightening round."""
 
@@ -167,21 +170,27 @@ def plan_g2_hybrid(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings,
     A later start is not solved when its word cannot beat what is solved: the smooth paths
     near a Dubins word are no shorter than the word (the sharpness bound only adds length),
     so a word whose weighted length is at least the best objective so far is deferred to
-    the fallback words, tried only if nothing certifies.
+    the fallback words, tried only if nothing certifies. With :data:`SMOOTHING_ESTIMATE` the
+    word's length is first raised by the least length the sharpness bound added to a solved
+    word (the same σ_max must smooth every curvature switch, so a later word pays about as
+    much).
     """
     search = G2Search()
     frame = frame or Frame(task, np.zeros(2))
     word = paths[0].word
     first: list[OcpSolution] = []
+    smoothing: list[float] = []  # the length each solved start's sharpness added to its word
     deferred: list[DubinsPath] = []
     for path in paths[: settings.starts]:
-        if first and settings.weights.length * path.total_length >= min(
+        extra = min(smoothing) if smoothing and SMOOTHING_ESTIMATE else 0.0
+        if first and settings.weights.length * (path.total_length + extra) >= min(
                 o.objective for o in first):
             deferred.append(path)
             continue
         sol = search.add(*ocp_solve(ocp, task, settings, path, lower))
         if sol is not None:
             first.append(sol)
+            smoothing.append(max(0.0, sol.length_m - path.total_length))
     for sol in sorted(first, key=lambda o: o.objective)[:2]:
         search.result = _certify(ocp, task, settings, sol, lower, word, search, t0, frame)
         if search.result is not None:
