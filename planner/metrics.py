@@ -547,7 +547,11 @@ def end_heading_deg(curve: Curve) -> float:
 def joint_gaps(curve: Curve) -> np.ndarray:
     """Distance (m) between the end of each piece and the start of the next (C0 check)."""
     ps = pieces(curve)
-    gaps = np.array([b[0] - a[-1] for a, b in pairwise(ps)]).reshape(-1, 2)
+    if len(ps) > 1 and all(p.shape == ps[0].shape for p in ps):
+        st = np.stack(ps)
+        gaps = st[1:, 0] - st[:-1, -1]
+    else:
+        gaps = np.array([b[0] - a[-1] for a, b in pairwise(ps)]).reshape(-1, 2)
     return np.hypot(gaps[:, 0], gaps[:, 1])
 
 
@@ -577,8 +581,13 @@ def joint_tangent_angles(curve: Curve) -> np.ndarray:
 def _end_directions(ps: list[np.ndarray], at_start: bool) -> np.ndarray:
     """:func:`_end_direction` of each piece ``(M, 2)``: the neighbouring control point where it
     differs (the usual case, vectorised), else the first one that does."""
-    first = np.array([p[1] - p[0] if at_start else p[-1] - p[-2] for p in ps])
-    scale = np.array([max(1.0, float(np.abs(p).max())) for p in ps])
+    if all(p.shape == ps[0].shape for p in ps):
+        st = np.stack(ps)
+        first = st[:, 1] - st[:, 0] if at_start else st[:, -1] - st[:, -2]
+        scale = np.maximum(1.0, np.abs(st).max(axis=(1, 2)))
+    else:
+        first = np.array([p[1] - p[0] if at_start else p[-1] - p[-2] for p in ps])
+        scale = np.array([max(1.0, float(np.abs(p).max())) for p in ps])
     out = first.copy()
     for i in np.flatnonzero(np.hypot(first[:, 0], first[:, 1]) <= 1e-12 * scale):
         out[i] = _end_direction(ps[i], at_start)
