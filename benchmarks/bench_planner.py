@@ -203,6 +203,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'fitted ms':>9} {'ratio':>6} "
           f"{'fit ms':>7} {'closed':>6} {'cert ms':>7}  target <= 1.2")
     default = g2_plan.CLOSED_FORM_FIRST
+    ratios: list[float] = []
     for h in headings:
         task = PlanTask.paper(h)
         local = replace(task, start_xy=(0.0, 0.0), goal_xy=(task.goal_xy[0] - task.start_xy[0],
@@ -228,9 +229,11 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
                                           bound.total_length)[1])
         med = {k: 1e3 * statistics.median(v) for k, v in times.items()}
         o = med["ocp"]
-        print(f"{h:>3} {o:7.1f} {med['plan']:8.1f} {med['plan'] / o:6.1f} {med['closed']:9.1f} "
-              f"{med['closed'] / o:6.1f} {med['fit']:7.1f} {med['chain']:6.1f} "
+        ratios.append(med["plan"] / o)
+        print(f"{h:>3} {o:7.1f} {med['plan']:8.1f} {med['plan'] / o:6.2f} {med['closed']:9.1f} "
+              f"{med['closed'] / o:6.2f} {med['fit']:7.1f} {med['chain']:6.1f} "
               f"{med['cert']:7.1f}  {'ok' if med['plan'] <= 1.2 * o else 'MISS'}")
+    print(f"plan / ocp: median {statistics.median(ratios):.2f}, worst {max(ratios):.2f}")
 
 
 def envelope(n: int, seed: int = 2024) -> None:
