@@ -84,14 +84,21 @@ def _bern_elevate(c: np.ndarray, degree: int) -> np.ndarray:
     return c
 
 
+@lru_cache(maxsize=64)
+def _product_scatter(m: int, k: int) -> np.ndarray:
+    """``((m + 1)(k + 1), m + k + 1)`` 0/1 matrix summing ``wa_i·wb_j`` into ``i + j``."""
+    out = np.zeros(((m + 1) * (k + 1), m + k + 1))
+    i, j = np.divmod(np.arange(out.shape[0]), k + 1)
+    out[np.arange(out.shape[0]), i + j] = 1.0
+    return out
+
+
 def _bern_product_batch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """:func:`_bern_product` row by row for ``(P, m + 1)`` and ``(P, k + 1)`` coefficients."""
     m, k = a.shape[1] - 1, b.shape[1] - 1
     wa, wb = a * _binomials(m), b * _binomials(k)
-    out = np.zeros((a.shape[0], m + k + 1))
-    for i in range(m + 1):
-        out[:, i:i + k + 1] += wa[:, i:i + 1] * wb
-    return out / _binomials(m + k)
+    outer = (wa[:, :, None] * wb[:, None, :]).reshape(a.shape[0], -1)
+    return (outer @ _product_scatter(m, k)) / _binomials(m + k)
 
 
 def _hodograph_batch(pts: np.ndarray) -> np.ndarray:
@@ -423,6 +430,18 @@ def _gl(hod: np.ndarray, piece: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.
     return half * (speed @ _GL_W)
 
 
+@lru_cache(maxsize=64)
+def _gl_basis(degree: int, a: float, b: float) -> np.ndarray:
+    """Bernstein basis ``(16, degree + 1)`` at the Gauss–Legendre nodes of ``[a, b]``."""
+    return bernstein_matrix(degree, 0.5 * (a + b) + 0.5 * (b - a) * _GL_X)
+
+
+def _gl_same(hod: np.ndarray, a: float, b: float) -> np.ndarray:
+    """:func:`_gl` of every piece on the same ``[a, b]`` (a cached basis)."""
+    v = _gl_basis(hod.shape[1] - 1, a, b) @ hod
+    return 0.5 * (b - a) * (np.hypot(v[..., 0], v[..., 1]) @ _GL_W)
+
+
 def length(curve: Curve, rtol: float = 1e-9) -> float:
     """Arc length by adaptive Gauss–Legendre quadrature on each polynomial piece.
 
@@ -443,8 +462,12 @@ def length(curve: Curve, rtol: float = 1e-9) -> float:
         a, b = np.zeros(piece.size), np.ones(piece.size)
         for level in range(50):
             m = 0.5 * (a + b)
-            whole = _gl(hod, piece, a, b)
-            halves = _gl(hod, piece, a, m) + _gl(hod, piece, m, b)
+            if level == 0:  # every piece on [0, 1]: one cached basis per interval
+                whole = _gl_same(hod, 0.0, 1.0)
+                halves = _gl_same(hod, 0.0, 0.5) + _gl_same(hod, 0.5, 1.0)
+            else:
+                whole = _gl(hod, piece, a, b)
+                halves = _gl(hod, piece, a, m) + _gl(hod, piece, m, b)
             ok = np.abs(halves - whole) <= rtol * np.abs(halves) + floor[piece] * (b - a)
             if level == 49:
                 ok[:] = True

@@ -91,8 +91,9 @@ def _g2_checks(pw: PiecewiseBezier, task: PlanTask, sigma: float, v: dict[str, f
         jumps = metrics.joint_curvature_jumps(pw)
         v["g2_joints"] = float(np.max(np.nan_to_num(jumps, nan=math.inf)))
         tol["g2_joints"] = k_tol
-    k0 = float(metrics.curvature(pw, 0.0))
-    k1 = float(metrics.curvature(pw, float(pw.n_segments)))
+    # the end pieces alone: the same values, without evaluating the whole chain
+    k0 = float(metrics.curvature(pw.segments[0], 0.0))
+    k1 = float(metrics.curvature(pw.segments[-1], 1.0))
     v["start_curvature"] = abs(k0 - task.start_curvature)
     v["end_curvature"] = abs(k1)
     tol["start_curvature"] = tol["end_curvature"] = k_tol
