@@ -161,25 +161,30 @@ def _by_degree(ps: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
             for idx in (np.flatnonzero(degrees == d) for d in np.unique(degrees))]
 
 
-def _piece_polys(ps: list[np.ndarray], rate: bool) -> tuple[list[np.ndarray], list[np.ndarray],
-                                                            np.ndarray, np.ndarray]:
+def _piece_polys(ps: list[np.ndarray], rate: bool
+                 ) -> tuple[list[np.ndarray] | np.ndarray, list[np.ndarray] | np.ndarray,
+                            np.ndarray, np.ndarray]:
     """Per piece, in order: the certified ratio's numerator and denominator and their
     rounding bounds — ``N`` and ``D`` (``rate=False``: κ = N / D^1.5) or
-    ``N'D − 1.5 N D'`` and ``D`` (``rate=True``: dκ/ds = (N'D − 1.5 N D') / D^3)."""
+    ``N'D − 1.5 N D'`` and ``D`` (``rate=True``: dκ/ds = (N'D − 1.5 N D') / D^3).
+    Pieces of one degree give the numerators and denominators as two stacked arrays."""
     nums: list[np.ndarray] = [np.zeros(1)] * len(ps)
     dens: list[np.ndarray] = [np.zeros(1)] * len(ps)
     num_err, den_err = np.zeros(len(ps)), np.zeros(len(ps))
-    for idx, pts in _by_degree(ps):
+    groups = _by_degree(ps)
+    for idx, pts in groups:
         n, d, nm, dm = _curvature_polys(pts)
         if rate:
             dn, dd, dnm, ddm = _derivative(n), _derivative(d), _derivative(nm, True), \
                 _derivative(dm, True)
             n = _bern_product_batch(dn, d) - 1.5 * _bern_product_batch(n, dd)
             nm = _bern_product_batch(dnm, dm) + 1.5 * _bern_product_batch(nm, ddm)
-        for row, i in enumerate(idx):
-            nums[i], dens[i] = n[row], d[row]
         num_err[idx] = _ROUNDING * nm.max(axis=1)
         den_err[idx] = _ROUNDING * dm.max(axis=1)
+        if len(groups) == 1:
+            return n, d, num_err, den_err
+        for row, i in enumerate(idx):
+            nums[i], dens[i] = n[row], d[row]
     return nums, dens, num_err, den_err
 
 
@@ -211,8 +216,10 @@ class _Bound:
     cusp: bool
 
 
-def _stack_elevated(rows: list[np.ndarray]) -> np.ndarray:
+def _stack_elevated(rows: list[np.ndarray] | np.ndarray) -> np.ndarray:
     """Rows of Bernstein coefficients, each elevated to the highest degree, stacked."""
+    if isinstance(rows, np.ndarray):
+        return rows
     size = max(r.size for r in rows)
     if all(r.size == size for r in rows):
         return np.stack(rows)
@@ -220,8 +227,8 @@ def _stack_elevated(rows: list[np.ndarray]) -> np.ndarray:
 
 
 def _certify_ratio(
-    num: list[np.ndarray],
-    den: list[np.ndarray],
+    num: list[np.ndarray] | np.ndarray,
+    den: list[np.ndarray] | np.ndarray,
     num_err: np.ndarray,
     den_err: np.ndarray,
     exponent: float,
