@@ -10,7 +10,9 @@ the certificate's own between-sample allowance. The chain is then certified exac
 open-plane one (radius, sharpness, joints, ends) and its legs for hitch and clearance against
 *every* obstacle; a shortfall adds the obstacles that were not constrained, or else raises
 the margin by it, and re-solves warm. If the direct solve fails, a homotopy on the required
-distance starts from one the seed already meets.
+distance starts from one the seed already meets. If the open-plane curve's family cannot
+clear the yard at all (an obstacle deep in its path), the open-plane plans along the other
+Dubins words seed the same loop in turn.
 """
 
 from __future__ import annotations
