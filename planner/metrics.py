@@ -125,8 +125,29 @@ def _curvature_polys(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     ``pts`` is one piece ``(n + 1, 2)`` or a batch of pieces of one degree ``(P, n + 1, 2)``
     (then every output has a leading axis P).
     """
+    global _LAST_POLYS
     if pts.ndim == 2:
-        return tuple(c[0] for c in _curvature_polys(pts[None]))
+        n, d, nm, dm = _curvature_polys(pts[None])
+        return n[0], d[0], nm[0], dm[0]
+    key = (pts.shape, pts.tobytes())
+    last = _LAST_POLYS  # one read: another thread may replace it
+    if last is not None and last[0] == key:
+        return last[1]
+    out = _curvature_polys_of(pts)
+    for c in out:
+        c.flags.writeable = False  # shared by the next caller with the same pieces
+    _LAST_POLYS = (key, out)
+    return out
+
+
+_Polys = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+_LAST_POLYS: tuple[tuple[tuple[int, ...], bytes], _Polys] | None = None
+"""The last pieces' curvature polynomials: the radius and sharpness certificates and the
+joint check of one curve all start from them."""
+
+
+def _curvature_polys_of(pts: np.ndarray) -> _Polys:
+    """:func:`_curvature_polys` of a batch ``(P, n + 1, 2)``, computed."""
     n = pts.shape[1] - 1
     h1 = _hodograph_batch(pts)
     h1m = np.abs(h1) if n >= 1 else np.zeros_like(h1)
