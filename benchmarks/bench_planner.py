@@ -303,7 +303,7 @@ def main() -> None:
                   f"{check}")
             rows.append(_row(model, cont, h, tol, res, med, gt / med if gt == gt else None))
     rows += g2_table(headings, repeats if args.quick else 5)
-    plan_vs_ocp(headings, repeats if args.quick else 5)
+    plan_vs_ocp(headings, repeats if args.quick else 15)  # short runs: medians need many
     if args.envelope:
         envelope(args.envelope)
     if args.json:
