@@ -185,9 +185,9 @@ def _clocked(fn: Callable[..., T], *args: object) -> tuple[T, float]:
 def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     """A complete hybrid/g2 plan() beside one solve of its arc-length OCP, interleaved in the
     same run (issue 13's target: plan <= 1.2 x OCP). The OCP is solved as plan() solves its
-    first start: in the start's frame, from the Dubins word of the bound, smoothed. ``closed``
-    is the same plan() with the closed-form chain certified first
-    (``planner.g2_plan.CLOSED_FORM_FIRST``). The last columns say where the time goes, each
+    first start: in the start's frame, from the Dubins word of the bound, smoothed. ``fitted``
+    is the same plan() with only the fitted chains certified
+    (``planner.g2_plan.CLOSED_FORM_FIRST`` off). The last columns say where the time goes, each
     measured alone in the same run: the fitted chain of the first solution, the closed-form
     chain, and the certificate of the closed-form chain."""
     from dataclasses import replace
@@ -200,9 +200,10 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
     settings = PlanSettings()
     planner = planner_for(settings)
     print("\nhybrid g2: complete plan() against one OCP solve (medians, same run)")
-    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'closed ms':>9} {'ratio':>6} "
+    print(f"{'hdg':>3} {'ocp ms':>7} {'plan ms':>8} {'ratio':>6} {'fitted ms':>9} {'ratio':>6} "
           f"{'fit ms':>7} {'closed':>6} {'cert ms':>7}  target <= 1.2")
     default = g2_plan.CLOSED_FORM_FIRST
+    ratios: list[float] = []
     for h in headings:
         task = PlanTask.paper(h)
         local = replace(task, start_xy=(0.0, 0.0), goal_xy=(task.goal_xy[0] - task.start_xy[0],
@@ -218,7 +219,7 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
                                     bound, bound.total_length)
             times["ocp"].append(dt)
             times["plan"].append(_clocked(plan, task, settings)[1])
-            g2_plan.CLOSED_FORM_FIRST = True
+            g2_plan.CLOSED_FORM_FIRST = not default
             times["closed"].append(_clocked(plan, task, settings)[1])
             g2_plan.CLOSED_FORM_FIRST = default
             times["fit"].append(_clocked(quintic_chain, sol, local, local.sharpness_per_m2)[1])
@@ -228,9 +229,11 @@ def plan_vs_ocp(headings: tuple[int, ...], repeats: int) -> None:
                                           bound.total_length)[1])
         med = {k: 1e3 * statistics.median(v) for k, v in times.items()}
         o = med["ocp"]
-        print(f"{h:>3} {o:7.1f} {med['plan']:8.1f} {med['plan'] / o:6.1f} {med['closed']:9.1f} "
-              f"{med['closed'] / o:6.1f} {med['fit']:7.1f} {med['chain']:6.1f} "
+        ratios.append(med["plan"] / o)
+        print(f"{h:>3} {o:7.1f} {med['plan']:8.1f} {med['plan'] / o:6.2f} {med['closed']:9.1f} "
+              f"{med['closed'] / o:6.2f} {med['fit']:7.1f} {med['chain']:6.1f} "
               f"{med['cert']:7.1f}  {'ok' if med['plan'] <= 1.2 * o else 'MISS'}")
+    print(f"plan / ocp: median {statistics.median(ratios):.2f}, worst {max(ratios):.2f}")
 
 
 def envelope(n: int, seed: int = 2024) -> None:
@@ -300,7 +303,7 @@ def main() -> None:
                   f"{check}")
             rows.append(_row(model, cont, h, tol, res, med, gt / med if gt == gt else None))
     rows += g2_table(headings, repeats if args.quick else 5)
-    plan_vs_ocp(headings, repeats if args.quick else 5)
+    plan_vs_ocp(headings, repeats if args.quick else 15)  # short runs: medians need many
     if args.envelope:
         envelope(args.envelope)
     if args.json:

@@ -3,8 +3,8 @@
 The first ``settings.starts`` Dubins words are solved by :class:`planner.smooth_ocp.SmoothOcp`
 (from the word smoothed at the sharpness limit; a failed start is retried by sharpness
 homotopy); a later word is skipped while it cannot beat the best objective so far. The best
-two solutions become G2 chains of Hermite quintics with fitted legs (or first one per OCP
-interval in closed form, with :data:`CLOSED_FORM_FIRST`), certified in the task's own frame. If a
+two solutions become G2 chains of Hermite quintics, first one per OCP interval in closed form
+(:data:`CLOSED_FORM_FIRST`), else with fitted legs, certified in the task's own frame. If a
 certificate fails on curvature or sharpness only, the OCP's bounds are tightened by the
 certified shortfall and it is re-solved warm (and the fitted pieces are shortened). If no
 chain passes, the remaining words are tried in order of length: a word may have no smooth
@@ -36,11 +36,12 @@ OCP_U_MARGIN = 1e-3
 """... and (dκ/ds)/σ_max by ``1 - OCP_U_MARGIN``."""
 OCP_ROUNDS = 3
 """Certificates per OCP solution (each failed one tightens the bounds and re-solves)."""
-CLOSED_FORM_FIRST = False
+CLOSED_FORM_FIRST = True
 """Certify :func:`~planner.smooth_ocp.hermite_chain` (one quintic per OCP interval, no fit)
-before the fitted chain. It follows the OCP's curvature more closely and certifies every
-paper and envelope task, but off until the yard OCP converges from the open-plane plan it
-then seeds (``tests/planner/test_yard_plan.py``, the box deep in the path)."""
+before the fitted chain: it follows the OCP's curvature more closely and costs no fit."""
+SMOOTHING_ESTIMATE = True
+"""Defer a later start also when its word plus the length the sharpness bound added to the
+first solved word would not beat the best objective."""
 _MAX_SPAN = 24
 """Longest piece of the first chain (OCP intervals); halved in every tightening round."""
 
@@ -139,7 +140,7 @@ def _certify(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings, sol: OcpSol
     sigma = task.sharpness_per_m2
     world = frame.task
     if CLOSED_FORM_FIRST:
-        direct = frame.place(hermite_chain(sol, task))
+        direct = hermite_chain(sol, task, offset=frame.offset)
         check = verify(direct, world, "g2", sigma, lower)
         if not check.failed:
             return succeed(world, settings, sol.return_status, direct, check, lower,
@@ -169,21 +170,27 @@ def plan_g2_hybrid(ocp: SmoothOcp, task: PlanTask, settings: PlanSettings,
     A later start is not solved when its word cannot beat what is solved: the smooth paths
     near a Dubins word are no shorter than the word (the sharpness bound only adds length),
     so a word whose weighted length is at least the best objective so far is deferred to
-    the fallback words, tried only if nothing certifies.
+    the fallback words, tried only if nothing certifies. With :data:`SMOOTHING_ESTIMATE` the
+    word's length is first raised by the least length the sharpness bound added to a solved
+    word (the same σ_max must smooth every curvature switch, so a later word pays about as
+    much).
     """
     search = G2Search()
     frame = frame or Frame(task, np.zeros(2))
     word = paths[0].word
     first: list[OcpSolution] = []
+    smoothing: list[float] = []  # the length each solved start's sharpness added to its word
     deferred: list[DubinsPath] = []
     for path in paths[: settings.starts]:
-        if first and settings.weights.length * path.total_length >= min(
+        extra = min(smoothing) if smoothing and SMOOTHING_ESTIMATE else 0.0
+        if first and settings.weights.length * (path.total_length + extra) >= min(
                 o.objective for o in first):
             deferred.append(path)
             continue
         sol = search.add(*ocp_solve(ocp, task, settings, path, lower))
         if sol is not None:
             first.append(sol)
+            smoothing.append(max(0.0, sol.length_m - path.total_length))
     for sol in sorted(first, key=lambda o: o.objective)[:2]:
         search.result = _certify(ocp, task, settings, sol, lower, word, search, t0, frame)
         if search.result is not None:

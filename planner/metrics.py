@@ -84,14 +84,21 @@ def _bern_elevate(c: np.ndarray, degree: int) -> np.ndarray:
     return c
 
 
+@lru_cache(maxsize=64)
+def _product_scatter(m: int, k: int) -> np.ndarray:
+    """``((m + 1)(k + 1), m + k + 1)`` 0/1 matrix summing ``wa_i·wb_j`` into ``i + j``."""
+    out = np.zeros(((m + 1) * (k + 1), m + k + 1))
+    i, j = np.divmod(np.arange(out.shape[0]), k + 1)
+    out[np.arange(out.shape[0]), i + j] = 1.0
+    return out
+
+
 def _bern_product_batch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """:func:`_bern_product` row by row for ``(P, m + 1)`` and ``(P, k + 1)`` coefficients."""
     m, k = a.shape[1] - 1, b.shape[1] - 1
     wa, wb = a * _binomials(m), b * _binomials(k)
-    out = np.zeros((a.shape[0], m + k + 1))
-    for i in range(m + 1):
-        out[:, i:i + k + 1] += wa[:, i:i + 1] * wb
-    return out / _binomials(m + k)
+    outer = (wa[:, :, None] * wb[:, None, :]).reshape(a.shape[0], -1)
+    return (outer @ _product_scatter(m, k)) / _binomials(m + k)
 
 
 def _hodograph_batch(pts: np.ndarray) -> np.ndarray:
@@ -118,8 +125,29 @@ def _curvature_polys(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     ``pts`` is one piece ``(n + 1, 2)`` or a batch of pieces of one degree ``(P, n + 1, 2)``
     (then every output has a leading axis P).
     """
+    global _LAST_POLYS
     if pts.ndim == 2:
-        return tuple(c[0] for c in _curvature_polys(pts[None]))
+        n, d, nm, dm = _curvature_polys(pts[None])
+        return n[0], d[0], nm[0], dm[0]
+    key = (pts.shape, pts.tobytes())
+    last = _LAST_POLYS  # one read: another thread may replace it
+    if last is not None and last[0] == key:
+        return last[1]
+    out = _curvature_polys_of(pts)
+    for c in out:
+        c.flags.writeable = False  # shared by the next caller with the same pieces
+    _LAST_POLYS = (key, out)
+    return out
+
+
+_Polys = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+_LAST_POLYS: tuple[tuple[tuple[int, ...], bytes], _Polys] | None = None
+"""The last pieces' curvature polynomials: the radius and sharpness certificates and the
+joint check of one curve all start from them."""
+
+
+def _curvature_polys_of(pts: np.ndarray) -> _Polys:
+    """:func:`_curvature_polys` of a batch ``(P, n + 1, 2)``, computed."""
     n = pts.shape[1] - 1
     h1 = _hodograph_batch(pts)
     h1m = np.abs(h1) if n >= 1 else np.zeros_like(h1)
@@ -147,30 +175,37 @@ def _derivative(c: np.ndarray, magnitude: bool = False) -> np.ndarray:
 
 def _by_degree(ps: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
     """Pieces grouped by degree: ``(indices, stacked control points)`` per degree."""
+    if all(p.shape[0] == ps[0].shape[0] for p in ps):  # the common case: one stack
+        return [(np.arange(len(ps)), np.stack(ps))]
     degrees = np.array([p.shape[0] for p in ps])
     return [(idx, np.stack([ps[i] for i in idx]))
             for idx in (np.flatnonzero(degrees == d) for d in np.unique(degrees))]
 
 
-def _piece_polys(ps: list[np.ndarray], rate: bool) -> tuple[list[np.ndarray], list[np.ndarray],
-                                                            np.ndarray, np.ndarray]:
+def _piece_polys(ps: list[np.ndarray], rate: bool
+                 ) -> tuple[list[np.ndarray] | np.ndarray, list[np.ndarray] | np.ndarray,
+                            np.ndarray, np.ndarray]:
     """Per piece, in order: the certified ratio's numerator and denominator and their
     rounding bounds — ``N`` and ``D`` (``rate=False``: κ = N / D^1.5) or
-    ``N'D − 1.5 N D'`` and ``D`` (``rate=True``: dκ/ds = (N'D − 1.5 N D') / D^3)."""
+    ``N'D − 1.5 N D'`` and ``D`` (``rate=True``: dκ/ds = (N'D − 1.5 N D') / D^3).
+    Pieces of one degree give the numerators and denominators as two stacked arrays."""
     nums: list[np.ndarray] = [np.zeros(1)] * len(ps)
     dens: list[np.ndarray] = [np.zeros(1)] * len(ps)
     num_err, den_err = np.zeros(len(ps)), np.zeros(len(ps))
-    for idx, pts in _by_degree(ps):
+    groups = _by_degree(ps)
+    for idx, pts in groups:
         n, d, nm, dm = _curvature_polys(pts)
         if rate:
             dn, dd, dnm, ddm = _derivative(n), _derivative(d), _derivative(nm, True), \
                 _derivative(dm, True)
             n = _bern_product_batch(dn, d) - 1.5 * _bern_product_batch(n, dd)
             nm = _bern_product_batch(dnm, dm) + 1.5 * _bern_product_batch(nm, ddm)
-        for row, i in enumerate(idx):
-            nums[i], dens[i] = n[row], d[row]
         num_err[idx] = _ROUNDING * nm.max(axis=1)
         den_err[idx] = _ROUNDING * dm.max(axis=1)
+        if len(groups) == 1:
+            return n, d, num_err, den_err
+        for row, i in enumerate(idx):
+            nums[i], dens[i] = n[row], d[row]
     return nums, dens, num_err, den_err
 
 
@@ -202,9 +237,19 @@ class _Bound:
     cusp: bool
 
 
+def _stack_elevated(rows: list[np.ndarray] | np.ndarray) -> np.ndarray:
+    """Rows of Bernstein coefficients, each elevated to the highest degree, stacked."""
+    if isinstance(rows, np.ndarray):
+        return rows
+    size = max(r.size for r in rows)
+    if all(r.size == size for r in rows):
+        return np.stack(rows)
+    return np.stack([_bern_elevate(r, size - 1) for r in rows])
+
+
 def _certify_ratio(
-    num: list[np.ndarray],
-    den: list[np.ndarray],
+    num: list[np.ndarray] | np.ndarray,
+    den: list[np.ndarray] | np.ndarray,
     num_err: np.ndarray,
     den_err: np.ndarray,
     exponent: float,
@@ -222,10 +267,7 @@ def _certify_ratio(
     and its bound kept; the others are halved. The result is the largest retired or live
     bound, so it is rigorous even if the tolerance is not met within the limits.
     """
-    deg_a = max(a.size for a in num) - 1
-    deg_d = max(d.size for d in den) - 1
-    A = np.stack([_bern_elevate(a, deg_a) for a in num])
-    D = np.stack([_bern_elevate(d, deg_d) for d in den])
+    A, D = _stack_elevated(num), _stack_elevated(den)
     ea = np.asarray(num_err, dtype=float).copy()
     ed = np.asarray(den_err, dtype=float).copy()
     seg = np.arange(len(num), dtype=float)
@@ -416,6 +458,18 @@ def _gl(hod: np.ndarray, piece: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.
     return half * (speed @ _GL_W)
 
 
+@lru_cache(maxsize=64)
+def _gl_basis(degree: int, a: float, b: float) -> np.ndarray:
+    """Bernstein basis ``(16, degree + 1)`` at the Gauss–Legendre nodes of ``[a, b]``."""
+    return bernstein_matrix(degree, 0.5 * (a + b) + 0.5 * (b - a) * _GL_X)
+
+
+def _gl_same(hod: np.ndarray, a: float, b: float) -> np.ndarray:
+    """:func:`_gl` of every piece on the same ``[a, b]`` (a cached basis)."""
+    v = _gl_basis(hod.shape[1] - 1, a, b) @ hod
+    return 0.5 * (b - a) * (np.hypot(v[..., 0], v[..., 1]) @ _GL_W)
+
+
 def length(curve: Curve, rtol: float = 1e-9) -> float:
     """Arc length by adaptive Gauss–Legendre quadrature on each polynomial piece.
 
@@ -436,8 +490,12 @@ def length(curve: Curve, rtol: float = 1e-9) -> float:
         a, b = np.zeros(piece.size), np.ones(piece.size)
         for level in range(50):
             m = 0.5 * (a + b)
-            whole = _gl(hod, piece, a, b)
-            halves = _gl(hod, piece, a, m) + _gl(hod, piece, m, b)
+            if level == 0:  # every piece on [0, 1]: one cached basis per interval
+                whole = _gl_same(hod, 0.0, 1.0)
+                halves = _gl_same(hod, 0.0, 0.5) + _gl_same(hod, 0.5, 1.0)
+            else:
+                whole = _gl(hod, piece, a, b)
+                halves = _gl(hod, piece, a, m) + _gl(hod, piece, m, b)
             ok = np.abs(halves - whole) <= rtol * np.abs(halves) + floor[piece] * (b - a)
             if level == 49:
                 ok[:] = True
@@ -540,7 +598,11 @@ def end_heading_deg(curve: Curve) -> float:
 def joint_gaps(curve: Curve) -> np.ndarray:
     """Distance (m) between the end of each piece and the start of the next (C0 check)."""
     ps = pieces(curve)
-    gaps = np.array([b[0] - a[-1] for a, b in pairwise(ps)]).reshape(-1, 2)
+    if len(ps) > 1 and all(p.shape == ps[0].shape for p in ps):
+        st = np.stack(ps)
+        gaps = st[1:, 0] - st[:-1, -1]
+    else:
+        gaps = np.array([b[0] - a[-1] for a, b in pairwise(ps)]).reshape(-1, 2)
     return np.hypot(gaps[:, 0], gaps[:, 1])
 
 
@@ -570,8 +632,13 @@ def joint_tangent_angles(curve: Curve) -> np.ndarray:
 def _end_directions(ps: list[np.ndarray], at_start: bool) -> np.ndarray:
     """:func:`_end_direction` of each piece ``(M, 2)``: the neighbouring control point where it
     differs (the usual case, vectorised), else the first one that does."""
-    first = np.array([p[1] - p[0] if at_start else p[-1] - p[-2] for p in ps])
-    scale = np.array([max(1.0, float(np.abs(p).max())) for p in ps])
+    if all(p.shape == ps[0].shape for p in ps):
+        st = np.stack(ps)
+        first = st[:, 1] - st[:, 0] if at_start else st[:, -1] - st[:, -2]
+        scale = np.maximum(1.0, np.abs(st).max(axis=(1, 2)))
+    else:
+        first = np.array([p[1] - p[0] if at_start else p[-1] - p[-2] for p in ps])
+        scale = np.array([max(1.0, float(np.abs(p).max())) for p in ps])
     out = first.copy()
     for i in np.flatnonzero(np.hypot(first[:, 0], first[:, 1]) <= 1e-12 * scale):
         out[i] = _end_direction(ps[i], at_start)
