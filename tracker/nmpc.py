@@ -81,6 +81,14 @@ class NmpcTracker:
         return dict(getattr(self.backend, "functions", {}))
 
     @property
+    def stored_plan(self) -> np.ndarray | None:
+        """The last step's solution w (stages at ``formulation.ix`` / ``iu``) that the next step
+        of the same phase shifts into its warm start; None after :meth:`reset` or a phase
+        change. Writable in place: fault-injection tests poison it to check that a non-finite
+        plan is dropped, never applied."""
+        return self._w
+
+    @property
     def library(self) -> Path | None:
         """'rti-c': the compiled library the step's Functions come from."""
         return getattr(self.backend, "library", None)

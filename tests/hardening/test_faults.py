@@ -136,7 +136,7 @@ def test_nan_in_the_warm_start_is_dropped_not_applied(solver):
     # shrunk: a NaN anywhere in the stored plan made every later step fail and apply u = NaN
     tracker = NmpcTracker(PARAMS, TrackerSettings(horizon=15, solver=solver))
     phase, done, x = _steps(tracker, 3)
-    tracker._w[tracker._ix[5, 1]] = math.nan  # y of stage 5
+    tracker.stored_plan[tracker.formulation.ix[5, 1]] = math.nan  # y of stage 5
     v = float(done[-1].u[0])
     sr = tracker.step(x, phase.window(3 * tracker.dt, tracker.N, tracker.dt), "forward", v)
     assert np.all(np.isfinite(sr.u)), sr.u
@@ -185,8 +185,8 @@ class FailingAt:
         if k not in self.steps:
             return self.inner.step(x_meas, ref, phase, v_prev)
         if self.mode == "nan":
-            if self.inner._w is not None:
-                self.inner._w[:] = math.nan
+            if self.inner.stored_plan is not None:
+                self.inner.stored_plan[:] = math.nan
             return self.inner.step(x_meas, ref, phase, v_prev)
         real = self.inner.backend
 

@@ -198,7 +198,7 @@ def _line_steps(tracker: NmpcTracker, params: VehicleParams, bad: str, n: int = 
         if k == n - 2 and bad == "measurement":
             meas[1] = np.nan
         if k == n - 2 and bad == "plan":
-            tracker._w[tracker._ix[5, 1]] = np.nan  # y of stage 5 of the stored plan
+            tracker.stored_plan[tracker.formulation.ix[5, 1]] = np.nan  # y of stage 5
         sr = tracker.step(meas, phase.window(k * tracker.dt, tracker.N, tracker.dt), "forward",
                           v)
         out.append(sr)
