@@ -47,6 +47,10 @@ from planner.verify import verify
 __all__ = ["PlanError", "PlanResult", "Planner", "clear_cache", "plan", "plan_path",
            "planner_for"]
 
+_NUMERICAL_ERRORS = (ArithmeticError, np.linalg.LinAlgError, RuntimeError)
+"""What a CasADi/IPOPT call or the geometry may raise on a task's numbers (CasADi raises
+RuntimeError)."""
+
 T = TypeVar("T")
 
 
@@ -109,11 +113,19 @@ class Planner:
         limit and, in a yard, for clearance (:func:`planner.manoeuvre.plan_manoeuvre`); the
         ``alley-dock`` manoeuvre ends in the slot (:func:`planner.alley.plan_alley`).
         """
-        if self.settings.manoeuvre == "alley-dock":
-            return plan_alley(task, self.settings, self)
-        if task.vehicle is None or task.slot is None:
-            return self.plan_path(task)
-        return plan_manoeuvre(task, self)
+        t0 = time.perf_counter()
+        try:
+            if self.settings.manoeuvre == "alley-dock":
+                return plan_alley(task, self.settings, self)
+            if task.vehicle is None or task.slot is None:
+                return self.plan_path(task)
+            return plan_manoeuvre(task, self)
+        except _NUMERICAL_ERRORS as exc:
+            # a solver or a geometry routine gave up on this task's numbers: a status with
+            # the cause, never a crash (programming errors still raise)
+            return fail(task, self.settings, "solver_failed",
+                        f"The planner stopped on a numerical error: {type(exc).__name__}: "
+                        f"{exc}", t0)
 
     def plan_path(self, task: PlanTask) -> PlanResult:
         """Plan the forward leg of ``task``; never raises on a bad task.

@@ -3,19 +3,22 @@ sharpness bound and the status type."""
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import replace
+from typing import Any
 
 import casadi as ca
 import numpy as np
 import pytest
 
 import planner
-from planner import PLAN_STATUSES, Curve, Planner, PlanSettings, PlanTask
+from planner import PLAN_STATUSES, Curve, PlanError, Planner, PlanSettings, PlanTask
 from planner.curves import Bezier, BSpline, PiecewiseBezier, interpolating_cubic_bspline
 from planner.geometry import curvature_terms, g2_quintic, quadratic_apex
 from planner.metrics import curvature, curvature_rate, length
 from vehicle.params import VehicleParams
+from vehicle.yard import Slot
 
 
 def test_package_exports_what_a_notebook_needs() -> None:
@@ -131,3 +134,20 @@ def test_quadratic_apex_is_where_the_end_tangents_meet() -> None:
     assert apex == pytest.approx((10.0, 10.0))
     assert quadratic_apex((0.0, 0.0), 0.0, (10.0, 10.0), 0.0) is None  # parallel
     assert quadratic_apex((0.0, 0.0), math.pi, (10.0, 10.0), math.pi / 2) is None  # behind
+
+
+def test_a_numerical_error_inside_the_planner_is_a_status_not_a_crash(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    plan_module = importlib.import_module("planner.plan")  # `planner.plan` is the function
+
+    def singular(task: Any, planner: Any) -> Any:
+        raise RuntimeError("Error in Function::call for 'solver' [IpoptInterface]")
+
+    monkeypatch.setattr(plan_module, "plan_manoeuvre", singular)
+    task = PlanTask.paper(start_heading_deg=0.0)
+    task = replace(task, vehicle=VehicleParams(), slot=Slot(0.0, 0.0, 90.0, 3.6, 16.0))
+    result = Planner(PlanSettings()).plan(task)
+    assert not result.success and result.status == "solver_failed"
+    assert "numerical error: RuntimeError: Error in Function::call" in result.reason
+    with pytest.raises(PlanError, match="solver_failed"):
+        result.raise_for_status()
