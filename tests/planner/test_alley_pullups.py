@@ -105,3 +105,17 @@ def test_a_long_reverse_leg_is_re_solved_on_a_finer_grid() -> None:
     assert res.violations["end_position"] <= 0.01
     assert res.legs[-1].direction == "reverse" and res.legs[-1].length_m > 40.0
     assert res.clearance_m >= 0.3
+
+
+def test_one_cusp_docks_a_16_1_m_apron_against_the_wall_and_the_neighbour() -> None:
+    # The shallowest apron one cusp docks from (-30, 12) m heading 0 (it fails at 16.0 m):
+    # the tractor's front at the wall at the cusp and the trailer against the neighbouring
+    # stall while reversing are both at the clearance, so the edge is set by both.
+    task = _task(-30.0, 12.0, 0.0, apron_depth_m=16.1)
+    res = plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=2))
+    assert res.success, res.reason
+    assert [leg.direction for leg in res.legs] == ["forward", "reverse"]
+    assert res.clearance_m >= 0.3 and res.max_hitch_deg <= VEHICLE.max_hitch_deg
+    assert res.min_radius_m >= task.min_radius_m
+    assert 0.3 <= res.clearance_by_obstacle_m["boundary"] < 0.35
+    assert 0.3 <= res.clearance_by_obstacle_m["stall-1"] < 0.35
