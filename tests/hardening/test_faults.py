@@ -22,6 +22,7 @@ from scenarios.cli import main
 from scenarios.jobs.pipeline import run_scenario
 from scenarios.jobs.study import RESULTS, read_results
 from scenarios.spec.loader import load
+from tests.tracker.conftest import drive_line
 from tracker.closed_loop import STATUSES, run
 from tracker.nmpc import NmpcTracker, StepResult
 from tracker.reference import Reference, RefWindow, SampledPath, Slot
@@ -102,17 +103,7 @@ def test_nmpc_tight_iteration_limit_counts_every_fallback():
 
 
 def _steps(tracker: NmpcTracker, n: int) -> tuple[Any, list[StepResult], np.ndarray]:
-    path = _line()
-    ref = Reference(path, Slot(x_m=30.0, y_m=0.0, heading_deg=0.0), PARAMS, tracker.settings)
-    x = np.array([0.0, 0.1, 0.0, 0.0, 0.0])
-    phase = ref.phase("forward", x)
-    tracker.reset()
-    out, v = [], 0.0
-    for k in range(n):
-        sr = tracker.step(x, phase.window(k * tracker.dt, tracker.N, tracker.dt), "forward", v)
-        out.append(sr)
-        v = float(sr.u[0])
-    return phase, out, x
+    return drive_line(tracker, _line(), Slot(x_m=30.0, y_m=0.0, heading_deg=0.0), n)
 
 
 @pytest.mark.parametrize("solver", ["ipopt", "rti"])

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
 from tracker.nmpc import NmpcTracker
-from tracker.reference import SampledPath
+from tracker.reference import PhaseReference, Reference, SampledPath, Slot
+from tracker.results import StepResult
 from tracker.settings import TrackerSettings
 from vehicle.params import VehicleParams
 
@@ -42,3 +44,26 @@ def ipopt_tracker(params: VehicleParams) -> NmpcTracker:
 @pytest.fixture(scope="session")
 def rti_tracker(params: VehicleParams) -> NmpcTracker:
     return NmpcTracker(params, TrackerSettings(solver="rti"))
+
+
+def drive_line(tracker: NmpcTracker, path: SampledPath, slot: Slot, n: int,
+               fault: Callable[[int, np.ndarray], None] | None = None
+               ) -> tuple[PhaseReference, list[StepResult], np.ndarray]:
+    """``n`` forward steps of ``tracker`` along ``path`` from a state 0.1 m to its left, the
+    measurement held; ``fault(k, measurement)`` may spoil step k's measurement (or the
+    tracker's stored plan) just before it. Returns the phase, the steps and the state."""
+    ref = Reference(path, slot, tracker.params, tracker.settings)
+    x = np.array([float(path.x[0]), float(path.y[0]) + 0.1, 0.0, 0.0, 0.0])
+    phase = ref.phase("forward", x)
+    tracker.reset()
+    out: list[StepResult] = []
+    v = 0.0
+    for k in range(n):
+        meas = x.copy()
+        if fault is not None:
+            fault(k, meas)
+        sr = tracker.step(meas, phase.window(k * tracker.dt, tracker.N, tracker.dt), "forward",
+                          v)
+        out.append(sr)
+        v = float(sr.u[0])
+    return phase, out, x

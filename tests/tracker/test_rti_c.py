@@ -15,7 +15,7 @@ from scenarios.jobs.pipeline import plan_scenario, sampled_path, slot_of
 from scenarios.spec.convert import plant as scenario_plant
 from scenarios.spec.convert import tracker_settings
 from scenarios.spec.loader import bundled_names, load
-from tests.tracker.conftest import straight_path
+from tests.tracker.conftest import drive_line, straight_path
 from tracker import codegen
 from tracker.closed_loop import run
 from tracker.nmpc import NmpcTracker
@@ -187,23 +187,15 @@ def c_and_python(params: VehicleParams) -> tuple[NmpcTracker, NmpcTracker]:
 
 
 def _line_steps(tracker: NmpcTracker, params: VehicleParams, bad: str, n: int = 4):
-    path = straight_path(0.0, 0.0, 0.0, 40.0)
-    ref = Reference(path, Slot(x_m=45.0, y_m=0.0, heading_deg=0.0), params, tracker.settings)
-    x = np.array([0.0, 0.1, 0.0, 0.0, 0.0])
-    phase = ref.phase("forward", x)
-    tracker.reset()
-    out, v = [], 0.0
-    for k in range(n):
-        meas = x.copy()
+    def spoil(k: int, meas: np.ndarray) -> None:
         if k == n - 2 and bad == "measurement":
             meas[1] = np.nan
         if k == n - 2 and bad == "plan":
             tracker.stored_plan[tracker.formulation.ix[5, 1]] = np.nan  # y of stage 5
-        sr = tracker.step(meas, phase.window(k * tracker.dt, tracker.N, tracker.dt), "forward",
-                          v)
-        out.append(sr)
-        v = float(sr.u[0])
-    return out
+
+    assert tracker.params == params
+    path = straight_path(0.0, 0.0, 0.0, 40.0)
+    return drive_line(tracker, path, Slot(x_m=45.0, y_m=0.0, heading_deg=0.0), n, spoil)[1]
 
 
 @pytest.mark.parametrize("bad", ["measurement", "plan"])
