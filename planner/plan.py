@@ -26,6 +26,7 @@ import json
 import math
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any, TypeVar
 
@@ -113,16 +114,23 @@ class Planner:
         limit and, in a yard, for clearance (:func:`planner.manoeuvre.plan_manoeuvre`); the
         ``alley-dock`` manoeuvre ends in the slot (:func:`planner.alley.plan_alley`).
         """
+        return self._as_status(task, lambda: self._dispatch(task))
+
+    def _dispatch(self, task: PlanTask) -> PlanResult:
+        if self.settings.manoeuvre == "alley-dock":
+            return plan_alley(task, self.settings, self)
+        if task.vehicle is None or task.slot is None:
+            return self._plan_path(task)
+        return plan_manoeuvre(task, self)
+
+    def _as_status(self, task: PlanTask, solve: Callable[[], PlanResult]) -> PlanResult:
+        """``solve()``, with a numerical error raised inside it (a solver or a geometry routine
+        giving up on this task's numbers) turned into ``solver_failed`` with the cause: a
+        status, never a crash. Programming errors still raise."""
         t0 = time.perf_counter()
         try:
-            if self.settings.manoeuvre == "alley-dock":
-                return plan_alley(task, self.settings, self)
-            if task.vehicle is None or task.slot is None:
-                return self.plan_path(task)
-            return plan_manoeuvre(task, self)
+            return solve()
         except _NUMERICAL_ERRORS as exc:
-            # a solver or a geometry routine gave up on this task's numbers: a status with
-            # the cause, never a crash (programming errors still raise)
             return fail(task, self.settings, "solver_failed",
                         f"The planner stopped on a numerical error: {type(exc).__name__}: "
                         f"{exc}", t0)
@@ -140,6 +148,9 @@ class Planner:
             ``success`` only if the independent certificates passed; otherwise ``status`` and
             ``reason`` say why (:meth:`PlanResult.raise_for_status` turns it into an error).
         """
+        return self._as_status(task, lambda: self._plan_path(task))
+
+    def _plan_path(self, task: PlanTask) -> PlanResult:
         t0 = time.perf_counter()
         offset = np.array(task.start_xy)
         local = replace(task, start_xy=(0.0, 0.0),

@@ -151,3 +151,16 @@ def test_a_numerical_error_inside_the_planner_is_a_status_not_a_crash(
     assert "numerical error: RuntimeError: Error in Function::call" in result.reason
     with pytest.raises(PlanError, match="solver_failed"):
         result.raise_for_status()
+
+
+def test_a_numerical_error_in_the_forward_leg_alone_is_a_status_too(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    plan_module = importlib.import_module("planner.plan")
+
+    def diverged(*args: Any) -> Any:
+        raise FloatingPointError("overflow in the chain's control points")
+
+    monkeypatch.setattr(plan_module, "plan_g2_hybrid", diverged)
+    result = Planner(PlanSettings()).plan_path(PlanTask.paper(start_heading_deg=0.0))
+    assert not result.success and result.status == "solver_failed"
+    assert "FloatingPointError: overflow" in result.reason
