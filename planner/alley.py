@@ -333,12 +333,15 @@ def _try_legs(su: _Setup, legs: int) -> _Tried:
 
 
 def kept_legs(lengths: tuple[float, ...]) -> list[list[int]]:
-    """The legs of a manoeuvre that do something, as groups of the legs driven as one.
+    """The manoeuvre without its legs on the OCP's minimum length, as groups of the legs
+    driven as one.
 
-    A leg on the OCP's minimum length only moves because its number of legs is fixed: a
-    first such leg is dropped, an interior one too, and the legs before and after it (the
-    same direction) become one leg. What remains still alternates and ends reversing, so it
-    is the manoeuvre :func:`planner.alley_ocp.leg_directions` gives for that many legs.
+    Such a leg may be there only because the number of legs is fixed, or it may turn the
+    truck on the spot (a short back-and-forth with other steering), which fewer legs cannot:
+    the planner re-solves without it and keeps the fewer legs only when they certify. A first
+    such leg is dropped, an interior one too, and the legs before and after it (one direction)
+    become one leg. What remains still alternates and ends reversing, so it is the manoeuvre
+    :func:`planner.alley_ocp.leg_directions` gives for that many legs.
     """
     groups = [[i] for i in range(len(lengths))]
 
@@ -387,8 +390,7 @@ def _joined(sol: AlleySolution, legs: list[int], n: int) -> tuple[np.ndarray, np
 def _fewer_legs(su: _Setup, tried: _Tried) -> _Tried | None:
     """``tried``'s certified manoeuvre re-solved without its idle legs (:func:`kept_legs`),
     warm from what remains; None when it has none or that does not certify. Fewest legs
-    first means a pull-up that does nothing is not the answer: fewer legs failed from their
-    own seeds, not from this one."""
+    first: fewer legs failed from their own seeds, and this solution may be a better one."""
     assert tried.best is not None
     sol = tried.best[1]
     groups = kept_legs(sol.lengths)

@@ -1,5 +1,5 @@
-"""A manoeuvre whose extra legs sit on the minimum leg length is not the answer: the planner
-drops those legs and re-solves with fewer (planner.alley.kept_legs, fewest legs first)."""
+"""A manoeuvre with legs on the minimum leg length is re-solved without them, and the fewer
+legs win when they certify (planner.alley.kept_legs, fewest legs first)."""
 
 from __future__ import annotations
 
