@@ -119,3 +119,62 @@ def test_one_cusp_docks_a_16_1_m_apron_against_the_wall_and_the_neighbour() -> N
     assert res.min_radius_m >= task.min_radius_m
     assert 0.3 <= res.clearance_by_obstacle_m["boundary"] < 0.35
     assert 0.3 <= res.clearance_by_obstacle_m["stall-1"] < 0.35
+
+
+# The last stall of a dead-end aisle (scenarios/library/dock-alley-pullup.yaml): the end wall
+# 2.1 m from the slot's centre line, the truck 30 m before the slot, heading towards the wall.
+DEAD_END_START = (-30.0, 12.0, 0.0)
+
+
+def _dead_end_task() -> PlanTask:
+    boundary = [(2.1, 36.0), (-60.0, 36.0), (-60.0, 0.0), (-12.6, 0.0), (-12.6, -16.0),
+                (1.8, -16.0), (1.8, 0.0), (2.1, 0.0)]
+    yard = dock_yard(SLOT, clearance_m=0.3, boundary=boundary, left=3, right=0,
+                     occupied=(1, 2, 3))
+    x, y, heading = DEAD_END_START
+    return PlanTask(start_xy=(x, y), start_heading_rad=heading, goal_xy=(0.0, 30.0),
+                    goal_heading_rad=math.pi / 2, vehicle=VEHICLE, slot=SLOT, yard=yard)
+
+
+@pytest.fixture(scope="module")
+def at_the_dead_end() -> tuple[PlanTask, PlanResult, PlanResult]:
+    task = _dead_end_task()
+    one = plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=2))
+    more = plan(task, PlanSettings(manoeuvre="alley-dock"))
+    return task, one, more
+
+
+def test_one_cusp_cannot_dock_at_the_dead_end(
+        at_the_dead_end: tuple[PlanTask, PlanResult, PlanResult]) -> None:
+    _, one, _ = at_the_dead_end
+    assert not one.success and one.status == "infeasible"
+    assert "up to 2 legs" in one.reason and "one cusp" in one.reason
+    assert "boundary" in one.reason  # the end wall is what blocks
+
+
+def test_the_default_legs_dock_at_the_dead_end_certified(
+        at_the_dead_end: tuple[PlanTask, PlanResult, PlanResult]) -> None:
+    task, _, res = at_the_dead_end
+    assert PlanSettings().max_legs == 4
+    assert res.success, res.reason
+    assert res.status in ("solved", "acceptable")
+    assert [leg.direction for leg in res.legs] == ["reverse", "forward", "reverse"]
+    assert res.clearance_m >= task.yard.clearance_m  # type: ignore[union-attr]
+    assert res.max_hitch_deg <= VEHICLE.max_hitch_deg
+    assert res.min_radius_m >= task.min_radius_m
+    sig_f = task.sharpness_per_m2
+    sig_r = sig_f * VEHICLE.forward_speed_mps / VEHICLE.reverse_speed_mps
+    for leg in res.legs:
+        bound = sig_f if leg.direction == "forward" else sig_r
+        assert certified_rate(leg.curve, bound) <= bound
+    # the tractor never reaches past the end wall (its rear axle is at least the smaller of
+    # the half width and the rear overhang inside the body)
+    inside = min(VEHICLE.tractor.width_m / 2, VEHICLE.tractor.rear_overhang_m)
+    for leg in res.legs:
+        assert max(leg.samples.x_m) <= 2.1 - 0.3 - inside
+    last = res.legs[-1].samples
+    end = alley_end_errors(np.array([last.x_m[-1], last.y_m[-1], last.tractor_heading_rad[-1],
+                                     last.trailer_heading_rad[-1], 0.0]), SLOT, VEHICLE,
+                           task.stop_margin_m)
+    assert abs(end.lateral_m) <= 0.01 and abs(end.along_m) <= 0.01
+    assert abs(end.hitch_rad) <= math.radians(1.0)
