@@ -72,6 +72,10 @@ class Leg:
             raise ValueError("Leg.s must be strictly increasing")
         for name in ("tractor_heading", "trailer_heading"):
             arrays[name] = np.unwrap(arrays[name])
+        # both headings on one branch, so that θ0 − θ1 is the hitch the reference asks for
+        turns = round(float(arrays["tractor_heading"][0] - arrays["trailer_heading"][0])
+                      / (2 * math.pi))
+        arrays["tractor_heading"] = arrays["tractor_heading"] - 2 * math.pi * turns
         for name, arr in arrays.items():
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
