@@ -25,9 +25,9 @@ __all__ = ["BACK_M", "SEED_SHAPES", "ZIG_M", "Seed", "init_lines", "seed", "yard
 SEED_SHAPES = ((54.0, 10.0), (40.0, 5.0), (70.0, 15.0))
 """Seed shapes (turn out of the slot in degrees, line after it in m), tried in order."""
 ZIG_M = 4.0
+"""Length of the straight back-and-forth legs a pull-up seed inserts (m)."""
 BACK_M = 10.0
 """Length of the straight reverse leg that a seed starting in reverse backs first (m)."""
-"""Length of the straight back-and-forth legs a pull-up seed inserts (m)."""
 _OUT_M = 2.0
 _Z_SEED = 0.95  # seed curvatures a little inside the bound, so the seed is interior
 
@@ -56,7 +56,8 @@ def _hitch_along(psi0: float, z: np.ndarray, ds: float, r: float, v: VehiclePara
 def _exit_path(task: PlanTask, v: VehicleParams, slot: Slot, offset: np.ndarray, n: int,
                stop: np.ndarray, turn_deg: float, line_m: float) -> tuple[np.ndarray, float]:
     """The last (reverse) leg's nodes: the way out of the slot driven forward (straight out,
-    an arc at R_min towards the side the truck came from, a line), reversed; its length."""
+    an arc at R_min away from the side the truck comes from, the side it pulls past to, a
+    line), reversed; its length."""
     r = task.min_radius_m
     t = np.array([math.cos(task.start_heading_rad), math.sin(task.start_heading_rad)])
     turn = 1.0 if float(t @ slot.normal) > 0 else -1.0
