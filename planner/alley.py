@@ -60,6 +60,7 @@ from planner.alley_cert import (
     certify_solution,
     stop_axle,
 )
+from planner.alley_necessary import necessary_failure
 from planner.alley_ocp import AlleyOcp, AlleySolution, leg_directions, node_states
 from planner.alley_seed import SEED_SHAPES, Seed, init_lines, seed, yard_pieces
 from planner.pieces import Piece, body_corners, bucket, near, padded
@@ -89,7 +90,10 @@ _IPOPT_OPTIONS: dict[str, Any] = {"ipopt.mu_strategy": "monotone", "ipopt.mu_ini
 barrier and iterates allowed close to their bounds take fewer iterations than the adaptive
 barrier from the default interior push (``benchmarks/bench_alley.py`` measures it)."""
 _COARSE_OPTIONS = {**_IPOPT_OPTIONS, "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-2}
-_COARSE_MAX_ITER = 150
+_COARSE_MAX_ITER = 300
+"""Iteration limit of the coarse solve: room for IPOPT's restoration phase to find an
+infeasible coarse problem infeasible, which skips the fine OCP (whose iterations cost several
+times more) for that seed (``benchmarks/bench_alley.py --failing`` measures it)."""
 _MAX_INTERVALS = 2 * ALLEY_INTERVALS
 _ROUNDS = 4
 _HITCH_STEP_RAD = math.radians(0.5)
@@ -434,6 +438,11 @@ def plan_alley(task: PlanTask, settings: PlanSettings, planner: Planner) -> Plan
     if abs(task.start_curvature) * task.min_radius_m > 1.0:
         return _invalid(task, settings, f"The start curvature {task.start_curvature:g} 1/m is "
                         f"beyond 1/R_min = {1 / task.min_radius_m:g} 1/m.", t0)
+    why = necessary_failure(task, settings)
+    if why is not None:  # a proof: no number of legs can do it, so nothing is solved
+        return replace(_invalid(task, settings, f"No alley dock is possible: {why} (a "
+                                f"necessary condition, checked before any solve).", t0),
+                       status="infeasible")
     su = _setup(task, settings, planner)
     tries: list[_Tried] = []
     iterations = 0
