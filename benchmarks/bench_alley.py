@@ -23,8 +23,15 @@ The planner (:func:`planner.plan` with ``manoeuvre="alley-dock"``) runs ``--repe
 on the same task, each from scratch: only its built solver is reused, built by a first plan
 of the mirrored task. Its median wall and CPU times are printed beside the reference's.
 
+``--legs 2 3 4`` instead measures one OCP iteration by number of legs: each OCP of the
+planner's grid solved once from its seed on dock-alley, iterations, CPU and wall time per
+iteration, the share of the function evaluations (the rest is IPOPT and MUMPS), the sizes and
+nonzeros, each as a ratio to the first. ``--failing`` instead plans failing tasks (and
+dock-alley) with the planner's fast-failure measures off ("before": no necessary conditions,
+the coarse solve's old iteration limit) and on ("after"), side by side in one run.
+
     python benchmarks/bench_alley.py [--nodes N] [--repeats K] [--json PATH] [--apron-bisect]
-        [--apron-range LO HI] [--skip-planner]
+        [--apron-range LO HI] [--skip-planner] [--legs L ...] [--failing]
 """
 
 from __future__ import annotations
@@ -34,6 +41,8 @@ import json
 import math
 import statistics
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -353,6 +362,145 @@ def apron_bisection(lo: float, hi: float, nodes: int, tol: float = 0.25) -> dict
     return {"min_apron_depth_m": hi, "probes": probes}
 
 
+# ------------------------------------------------------------------ --legs: one OCP iteration
+
+
+def leg_iterations(legs: list[int]) -> list[dict[str, Any]]:
+    """Each number of legs' OCP (the planner's grid, the pieces its seed comes near) solved
+    once from the first seed shape on dock-alley: iterations and CPU/wall per iteration."""
+    from planner import alley
+    from planner.alley_ocp import leg_directions
+    from planner.alley_seed import SEED_SHAPES, seed
+    from planner.pieces import padded
+    from planner.plan import Planner
+    from planner.settings import PlanSettings
+
+    task, settings = _planner_task(), PlanSettings(manoeuvre="alley-dock")
+    # the planner's own steps (private): this measures exactly what plan() solves
+    su = alley._setup(task, settings, Planner())
+    rows = []
+    for n_legs in legs:
+        dirs = leg_directions(n_legs)
+        sd = seed(task, su.v, su.slot, su.offset, alley.ALLEY_INTERVALS, su.stop,
+                  *SEED_SHAPES[0], dirs)
+        corners = alley._seed_corners(su, sd.nodes, dirs)
+        rd = alley._pruned(su, corners)
+        far = corners.reshape(-1, 2).max(axis=0) + 200.0
+        th1 = float(sd.nodes[-1][-1, 2]) + math.pi
+        th_end = th1 + math.remainder(su.slot.heading_rad - th1, 2 * math.pi)
+        ocp = alley._build(su, rd, n_legs)
+        polys = padded(su.pieces, rd.chosen, ocp.pieces, ocp.vertices, far)
+        w = alley._pack(su, ocp, sd.nodes, sd.inputs, sd.lengths, polys, dirs)
+        c = time.process_time()
+        sol = alley._solve(su, rd, ocp, w, th_end, polys, dirs)
+        cpu = time.process_time() - c
+        stats = ocp._solver.stats()
+        fun = sum(float(v) for k, v in stats.items() if k.startswith("t_proc_nlp"))
+        jac = ocp._solver.get_function("nlp_jac_g").sparsity_out(1).nnz()
+        hess = ocp._solver.get_function("nlp_hess_l").sparsity_out(0).nnz()
+        it = max(sol.iterations, 1)
+        rows.append({"legs": n_legs, "intervals": ocp.n, "pieces": ocp.pieces,
+                     "variables": ocp.n_w, "constraints": ocp.n_eq + ocp.n_col,
+                     "nnz_jac_g": jac, "nnz_hess_l": hess, "status": sol.return_status,
+                     "iterations": sol.iterations, "cpu_s": cpu, "wall_s": sol.solve_time_s,
+                     "cpu_per_iter_ms": 1e3 * cpu / it,
+                     "wall_per_iter_ms": 1e3 * sol.solve_time_s / it,
+                     "function_share": fun / cpu if cpu > 0 else math.nan,
+                     "lengths_m": list(sol.lengths)})
+    return rows
+
+
+def _print_legs(rows: list[dict[str, Any]]) -> None:
+    base = rows[0]
+    print("legs  vars   cons  nnz(J)  nnz(H)  it   CPU/it ms  wall/it ms  f-eval  "
+          "size x  CPU/it x  status")
+    for r in rows:
+        print(f"{r['legs']:4d} {r['variables']:5d} {r['constraints']:6d} {r['nnz_jac_g']:7d} "
+              f"{r['nnz_hess_l']:7d} {r['iterations']:4d} {r['cpu_per_iter_ms']:10.1f} "
+              f"{r['wall_per_iter_ms']:11.1f} {r['function_share']:6.0%} "
+              f"{r['variables'] / base['variables']:7.2f} "
+              f"{r['cpu_per_iter_ms'] / base['cpu_per_iter_ms']:9.2f}  {r['status']}")
+
+
+# ------------------------------------------------------- --failing: fast failure, before/after
+
+_FAILING = {  # name: (start, apron depth, max_legs)
+    "too-shallow-8m": ((-30.0, 5.0, 0.0), 8.0, 4),
+    "too-shallow-6m": ((-30.0, 3.0, 0.0), 6.0, 4),
+    "wall-one-cusp": ((-30.0, 26.0, math.pi / 2), 36.0, 2),
+    "dock-alley": (START, 36.0, 4),
+}
+_BEFORE_COARSE_MAX_ITER = 150
+"""The coarse solve's iteration limit before the fast-failure measures."""
+
+
+@contextmanager
+def _measures(on: bool) -> Iterator[None]:
+    """The planner with its fast-failure measures on, or off as they were before."""
+    from planner import alley
+
+    saved = alley._COARSE_MAX_ITER, alley.necessary_failure
+    if not on:
+        alley._COARSE_MAX_ITER = _BEFORE_COARSE_MAX_ITER
+        alley.necessary_failure = _never
+    try:
+        yield
+    finally:
+        alley._COARSE_MAX_ITER, alley.necessary_failure = saved
+
+
+def _never(*_: Any) -> None:
+    return None
+
+
+def _timed(fn: Callable[[], Any]) -> tuple[Any, float, float]:
+    t, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - t, time.process_time() - c
+
+
+def failing_runs(repeats: int) -> dict[str, Any]:
+    """Each failing task planned before and after, and dock-alley (median of ``repeats``)."""
+    from planner.plan import plan
+    from planner.settings import PlanSettings
+
+    plan(_planner_task((-START[0], START[1], math.pi - START[2])),
+         PlanSettings(manoeuvre="alley-dock"))  # builds the solvers outside the timing
+    out: dict[str, Any] = {}
+    for name, (start, apron, max_legs) in _FAILING.items():
+        settings = PlanSettings(manoeuvre="alley-dock", end_hitch_deg=END_HITCH_DEG,
+                                max_legs=max_legs)
+        row = {}
+        for when in ("before", "after"):
+            runs = []
+            with _measures(when == "after"):
+                for _ in range(repeats if name == "dock-alley" else 1):
+                    runs.append(_timed(lambda s=start, a=apron, st=settings:
+                                       plan(_planner_task(s, a), st)))
+            res = runs[-1][0]
+            row[when] = {"status": res.status, "success": res.success,
+                         "length_m": res.length_m, "iterations": res.iterations,
+                         "wall_s": statistics.median(r[1] for r in runs),
+                         "cpu_s": statistics.median(r[2] for r in runs),
+                         "reason": res.reason}
+        out[name] = row
+    return out
+
+
+def _print_failing(rows: dict[str, Any]) -> None:
+    print("task              when    status       length m  iterations  wall s   CPU s  "
+          "CPU/it ms")
+    for name, row in rows.items():
+        for when in ("before", "after"):
+            r = row[when]
+            per = 1e3 * r["cpu_s"] / r["iterations"] if r["iterations"] else math.nan
+            print(f"{name:17s} {when:7s} {r['status']:12s} {r['length_m']:8.2f} "
+                  f"{r['iterations']:11d} {r['wall_s']:7.2f} {r['cpu_s']:7.2f} {per:9.1f}")
+        b, a = row["before"], row["after"]
+        print(f"{'':17s} ratio after/before: wall {a['wall_s'] / b['wall_s']:.3f}, CPU "
+              f"{a['cpu_s'] / b['cpu_s']:.3f}; after: {a['reason'][:150]}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--nodes", type=int, default=120, help="intervals per leg (reference)")
@@ -364,8 +512,22 @@ def main() -> None:
                     metavar=("LO", "HI"), help="bisection bracket: infeasible LO, feasible HI")
     ap.add_argument("--skip-planner", action="store_true",
                     help="only the reference (with --apron-bisect: only the bisection)")
+    ap.add_argument("--legs", type=int, nargs="+", default=None, metavar="L",
+                    help="only: one OCP iteration's cost by number of legs (e.g. 2 3 4)")
+    ap.add_argument("--failing", action="store_true",
+                    help="only: failing tasks and dock-alley before/after the fast failure")
     args = ap.parse_args()
     out: dict[str, Any] = {}
+    if args.legs or args.failing:
+        if args.legs:
+            out["legs"] = leg_iterations(args.legs)
+            _print_legs(out["legs"])
+        if args.failing:
+            out["failing"] = failing_runs(args.repeats)
+            _print_failing(out["failing"])
+        if args.json:
+            args.json.write_text(json.dumps(out, indent=2))
+        return
     if args.apron_bisect and args.skip_planner:
         out["apron"] = apron_bisection(*args.apron_range, args.nodes)
         print(f"reference one-cusp minimum apron: {out['apron']['min_apron_depth_m']:.2f} m")

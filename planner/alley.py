@@ -8,8 +8,10 @@ the slot's, |ψ| <= ``settings.end_hitch_deg``. The start is ``task.start_*`` at
 
 Fewest legs first (:func:`plan_alley`): 2 legs (forward, reverse), then 3 (reverse, forward,
 reverse), then 4 (forward, reverse, forward, reverse: a pull-up), up to ``settings.max_legs``
-(:func:`planner.alley_ocp.leg_directions`); the first certified manoeuvre is the result. For
-each number of legs:
+(:func:`planner.alley_ocp.leg_directions`); the first certified manoeuvre is the result.
+Before any solve, necessary conditions (:mod:`planner.alley_necessary`: the start pose clear,
+the parked rig clear, the trailer able to turn to the slot's heading) are checked; one that
+fails is a proof, reported ``infeasible`` with its reason. For each number of legs:
 
 1. In a frame with the start at the origin, a geometric seed (:mod:`planner.alley_seed`): the
    way out of the slot driven forward, reversed, for the last leg; the Dubins path from the

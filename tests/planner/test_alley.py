@@ -10,31 +10,33 @@ import shapely
 
 from planner import metrics
 from planner.alley import alley_end_errors
+from planner.alley_necessary import blocked_heading, necessary_failure
 from planner.legs import arc_parameters
 from planner.plan import PlanResult, plan
 from planner.settings import PlanSettings, PlanTask
 from planner.verify import certified_rate
+from vehicle.distance import yard_signed_distances
 from vehicle.geometry import tractor_polygon, trailer_polygon
 from vehicle.kinematics import trailer_heading_slope
 from vehicle.params import VehicleParams
-from vehicle.yard import Slot, Yard, dock_yard
+from vehicle.yard import Obstacle, Slot, Yard, box_polygon, dock_yard
 
 SLOT = Slot(0.0, 0.0, 90.0, 3.6, 16.0)
 VEHICLE = VehicleParams()
 ALLEY = PlanSettings(manoeuvre="alley-dock")
 
 
-def _yard(apron_depth_m: float = 36.0) -> Yard:
+def _yard(apron_depth_m: float = 36.0, obstacles: tuple[Obstacle, ...] = ()) -> Yard:
     return dock_yard(SLOT, clearance_m=0.3, apron_depth_m=apron_depth_m, apron_half_width_m=60.0,
-                     left=3, right=3, occupied=(-3, -2, -1, 1, 2, 3))
+                     left=3, right=3, occupied=(-3, -2, -1, 1, 2, 3), obstacles=obstacles)
 
 
 def _task(x: float = -30.0, y: float = 18.0, heading: float = 0.0,
-          apron_depth_m: float = 36.0) -> PlanTask:
+          apron_depth_m: float = 36.0, obstacles: tuple[Obstacle, ...] = ()) -> PlanTask:
     # the goal is not used by the alley dock (the slot defines the end)
     return PlanTask(start_xy=(x, y), start_heading_rad=heading, goal_xy=(0.0, 30.0),
                     goal_heading_rad=math.pi / 2, vehicle=VEHICLE, slot=SLOT,
-                    yard=_yard(apron_depth_m))
+                    yard=_yard(apron_depth_m, obstacles))
 
 
 @pytest.fixture(scope="module")
@@ -162,6 +164,56 @@ def test_too_shallow_apron_is_infeasible_with_a_reason() -> None:
     assert res.status == "infeasible"
     assert "alley dock" in res.reason
     assert res.legs == () or res.clearance_m < 0.3 or res.violations
+
+
+def test_the_plannable_tasks_pass_the_necessary_conditions() -> None:
+    # a necessary condition that fired here would be a false proof
+    for task in (_task(), _task(x=30.0, heading=math.pi), _task(x=-25.0, y=21.0),
+                 _task(y=5.0, apron_depth_m=8.0)):
+        assert necessary_failure(task, ALLEY) is None
+
+
+def test_a_six_metre_apron_is_proven_infeasible_before_any_solve() -> None:
+    res = plan(_task(y=3.0, apron_depth_m=6.0), ALLEY)
+    assert not res.success and res.status == "infeasible"
+    assert res.iterations == 0 and res.legs == ()
+    assert "alley dock" in res.reason and "necessary condition" in res.reason
+    assert "the trailer has to turn from 0.0° to the slot's 90.0°" in res.reason
+
+
+def test_a_start_short_of_the_clearance_is_infeasible_before_any_solve() -> None:
+    # the tractor's side 0.25 m from the apron's wall: the fixed start cannot keep 0.3 m
+    res = plan(_task(y=36.0 - 0.25 - VEHICLE.tractor.width_m / 2), ALLEY)
+    assert res.status == "infeasible" and res.iterations == 0
+    assert "start pose" in res.reason and "boundary" in res.reason
+
+
+def test_a_bollard_where_the_parked_tractor_stands_is_infeasible_before_any_solve() -> None:
+    # the parked tractor's front reaches about 1.8 m out of the entrance line
+    bollard = Obstacle("bollard", box_polygon(0.0, 2.2, 0.0, 0.6, 0.6))
+    res = plan(_task(obstacles=(bollard,)), ALLEY)
+    assert res.status == "infeasible" and res.iterations == 0
+    assert "parked rig" in res.reason and "bollard" in res.reason
+
+
+def test_a_blocked_trailer_heading_has_no_clear_pose_on_a_grid() -> None:
+    # independent of the Minkowski sums: the exact signed distances at poses on a grid
+    yard = _yard(6.0)
+    heading = math.radians(45.0)
+    assert blocked_heading(yard, VEHICLE, heading)
+    xs, ys = np.meshgrid(np.arange(-15.0, 15.0, 0.5), np.arange(-16.0, 6.0, 0.5))
+    for psi in np.radians(np.arange(-60.0, 61.0, 15.0)):
+        th0 = heading + psi
+        # trailer axle on the grid, the tractor's rear axle from the kingpin
+        kx = xs.ravel() + VEHICLE.trailer_wheelbase_m * math.cos(heading)
+        ky = ys.ravel() + VEHICLE.trailer_wheelbase_m * math.sin(heading)
+        states = np.column_stack([kx - VEHICLE.coupling_offset_m * math.cos(th0),
+                                  ky - VEHICLE.coupling_offset_m * math.sin(th0),
+                                  np.full(kx.size, th0), np.full(kx.size, heading),
+                                  np.zeros(kx.size)])
+        least = yard_signed_distances(states, VEHICLE, yard).min(axis=(0, 1))
+        assert float(least.max()) < 0.3
+    assert not blocked_heading(_yard(36.0), VEHICLE, heading)
 
 
 @pytest.mark.parametrize("value", [1, 0, 2.5, True])
