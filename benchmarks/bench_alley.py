@@ -26,9 +26,10 @@ of the mirrored task. Its median wall and CPU times are printed beside the refer
 ``--legs 2 3 4`` instead measures one OCP iteration by number of legs: each OCP of the
 planner's grid solved once from its seed on dock-alley, iterations, CPU and wall time per
 iteration, the share of the function evaluations (the rest is IPOPT and MUMPS), the sizes and
-nonzeros, each as a ratio to the first. ``--failing`` instead plans failing tasks (and
-dock-alley) with the planner's fast-failure measures off ("before": no necessary conditions,
-the coarse solve's old iteration limit) and on ("after"), side by side in one run.
+nonzeros, each as a ratio to the first; "before" with every leg constraining the union of the
+pieces, "after" each leg its own. ``--failing`` instead plans failing tasks (and dock-alley)
+with the planner's measures off ("before": no necessary conditions, the coarse solve's old
+iteration limit, the union of pieces) and on ("after"), side by side in one run.
 
     python benchmarks/bench_alley.py [--nodes N] [--repeats K] [--json PATH] [--apron-bisect]
         [--apron-range LO HI] [--skip-planner] [--legs L ...] [--failing]
@@ -371,7 +372,6 @@ def leg_iterations(legs: list[int]) -> list[dict[str, Any]]:
     from planner import alley
     from planner.alley_ocp import leg_directions
     from planner.alley_seed import SEED_SHAPES, seed
-    from planner.pieces import padded
     from planner.plan import Planner
     from planner.settings import PlanSettings
 
@@ -385,11 +385,11 @@ def leg_iterations(legs: list[int]) -> list[dict[str, Any]]:
                   *SEED_SHAPES[0], dirs)
         corners = alley._seed_corners(su, sd.nodes, dirs)
         rd = alley._pruned(su, corners)
-        far = corners.reshape(-1, 2).max(axis=0) + 200.0
+        far = np.concatenate(corners).reshape(-1, 2).max(axis=0) + 200.0
         th1 = float(sd.nodes[-1][-1, 2]) + math.pi
         th_end = th1 + math.remainder(su.slot.heading_rad - th1, 2 * math.pi)
         ocp = alley._build(su, rd, n_legs)
-        polys = padded(su.pieces, rd.chosen, ocp.pieces, ocp.vertices, far)
+        polys = alley._polys(su, rd, ocp, far)
         w = alley._pack(su, ocp, sd.nodes, sd.inputs, sd.lengths, polys, dirs)
         c = time.process_time()
         sol = alley._solve(su, rd, ocp, w, th_end, polys, dirs)
@@ -399,7 +399,7 @@ def leg_iterations(legs: list[int]) -> list[dict[str, Any]]:
         jac = ocp._solver.get_function("nlp_jac_g").sparsity_out(1).nnz()
         hess = ocp._solver.get_function("nlp_hess_l").sparsity_out(0).nnz()
         it = max(sol.iterations, 1)
-        rows.append({"legs": n_legs, "intervals": ocp.n, "pieces": ocp.pieces,
+        rows.append({"legs": n_legs, "intervals": ocp.n, "pieces": list(ocp.pieces),
                      "variables": ocp.n_w, "constraints": ocp.n_eq + ocp.n_col,
                      "nnz_jac_g": jac, "nnz_hess_l": hess, "status": sol.return_status,
                      "iterations": sol.iterations, "cpu_s": cpu, "wall_s": sol.solve_time_s,
@@ -436,17 +436,19 @@ _BEFORE_COARSE_MAX_ITER = 150
 
 @contextmanager
 def _measures(on: bool) -> Iterator[None]:
-    """The planner with its fast-failure measures on, or off as they were before."""
+    """The planner with its measures on, or off as they were before (no necessary
+    conditions, the coarse solve's old limit, every leg constraining the union of pieces)."""
     from planner import alley
 
-    saved = alley._COARSE_MAX_ITER, alley.necessary_failure
+    saved = alley._COARSE_MAX_ITER, alley.necessary_failure, alley.PER_LEG_PIECES
     if not on:
         alley._COARSE_MAX_ITER = _BEFORE_COARSE_MAX_ITER
         alley.necessary_failure = _never
+        alley.PER_LEG_PIECES = False
     try:
         yield
     finally:
-        alley._COARSE_MAX_ITER, alley.necessary_failure = saved
+        alley._COARSE_MAX_ITER, alley.necessary_failure, alley.PER_LEG_PIECES = saved
 
 
 def _never(*_: Any) -> None:
@@ -520,8 +522,11 @@ def main() -> None:
     out: dict[str, Any] = {}
     if args.legs or args.failing:
         if args.legs:
-            out["legs"] = leg_iterations(args.legs)
-            _print_legs(out["legs"])
+            for when in ("before", "after"):
+                with _measures(when == "after"):
+                    out[f"legs_{when}"] = leg_iterations(args.legs)
+                print(f"{when} (pieces {'per leg' if when == 'after' else 'union'}):")
+                _print_legs(out[f"legs_{when}"])
         if args.failing:
             out["failing"] = failing_runs(args.repeats)
             _print_failing(out["failing"])

@@ -84,6 +84,9 @@ PRUNE_M = 6.0
 (they are still certified, and added when the certificate finds them short)."""
 MARGIN_M = 0.05
 """First margin over the clearance that the OCP keeps (m)."""
+PER_LEG_PIECES = True
+"""Each leg's OCP constrains the pieces near that leg's seed (False: every leg the union):
+the separating lines are most of the KKT system IPOPT factorises each iteration."""
 COARSE_INTERVALS = 8
 """Intervals per leg of the first, loose solve whose solution seeds the planner's OCP (0: none)."""
 _IPOPT_OPTIONS: dict[str, Any] = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3,
@@ -142,7 +145,8 @@ class _Tried:
 class _Round:
     """The tightening state of one seed's rounds."""
 
-    chosen: list[int]
+    chosen: list[list[int]]
+    """Per leg, the pieces its OCP constrains (indices into the setup's pieces)."""
     planes: np.ndarray
     hitch_max: float
     intervals: int
@@ -172,23 +176,33 @@ def _start_node(su: _Setup, d0: float) -> np.ndarray:
 
 
 def _seed_corners(su: _Setup, nodes: list[np.ndarray], directions: tuple[float, ...]
-                  ) -> np.ndarray:
-    return np.concatenate([body_corners(node_states(x, d), su.v)
-                           for x, d in zip(nodes, directions, strict=True)])
+                  ) -> list[np.ndarray]:
+    """Body corners ``(N+1, 2, 4, 2)`` at the nodes, per leg."""
+    return [body_corners(node_states(x, d), su.v) for x, d in zip(nodes, directions, strict=True)]
 
 
-def _pruned(su: _Setup, corners: np.ndarray) -> _Round:
-    """The pieces and half-planes the seed's bodies come within the clearance + PRUNE_M of."""
+def _pruned(su: _Setup, corners: list[np.ndarray]) -> _Round:
+    """Per leg the pieces that leg's seed bodies come within the clearance + PRUNE_M of (a leg
+    far from a piece carries none of its lines); the half-planes any leg comes that near."""
     within = su.clearance + PRUNE_M
-    chosen = near(su.pieces, corners, within) if su.pieces else []
-    reach = (corners.reshape(-1, 2) @ su.planes[:, :2].T - su.planes[:, 2]).max(axis=0)
+    chosen = [near(su.pieces, c, within) if su.pieces else [] for c in corners]
+    if not PER_LEG_PIECES:
+        chosen = [sorted(set().union(*chosen))] * len(chosen)
+    every = np.concatenate(corners).reshape(-1, 2)
+    reach = (every @ su.planes[:, :2].T - su.planes[:, 2]).max(axis=0)
     return _Round(chosen, su.planes[reach >= -within], su.v.max_hitch_rad, ALLEY_INTERVALS)
+
+
+def _union(su: _Setup, rd: _Round) -> list[str]:
+    """Names of the pieces some leg constrains."""
+    return sorted({su.pieces[i].name for c in rd.chosen for i in c})
 
 
 def _build(su: _Setup, rd: _Round, legs: int, intervals: int | None = None,
            options: dict[str, Any] | None = None, max_iter: int | None = None) -> AlleyOcp:
-    k_obs = bucket(max(len(rd.chosen), 1), (2, 4, 6, 8, 12, 16, 24, 32))
-    n_v = bucket(max([su.pieces[i].vertices.shape[0] for i in rd.chosen] + [3]), (4, 8, 16))
+    k_obs = tuple(bucket(len(c), (0, 2, 4, 6, 8, 12, 16, 24, 32)) for c in rd.chosen)
+    n_v = bucket(max([su.pieces[i].vertices.shape[0] for c in rd.chosen for i in c] + [3]),
+                 (4, 8, 16))
     n_h = bucket(max(rd.planes.shape[0], 1), (2, 4, 8, 16, 32, 64))
     s = su.settings
     return su.planner.build(AlleyOcp, intervals or rd.intervals, k_obs, n_v,
@@ -197,8 +211,14 @@ def _build(su: _Setup, rd: _Round, legs: int, intervals: int | None = None,
                             {**(options or _IPOPT_OPTIONS), **s.solver_options}, n_h, legs)
 
 
+def _polys(su: _Setup, rd: _Round, ocp: AlleyOcp, far: np.ndarray) -> list[np.ndarray]:
+    """Per leg its pieces padded to the build's size ``(K_leg, V, 2)``."""
+    return [padded(su.pieces, c, k, ocp.vertices, far)
+            for c, k in zip(rd.chosen, ocp.pieces, strict=True)]
+
+
 def _solve(su: _Setup, rd: _Round, ocp: AlleyOcp, w: np.ndarray, th_end: float,
-           polys: np.ndarray, directions: tuple[float, ...]) -> AlleySolution:
+           polys: list[np.ndarray], directions: tuple[float, ...]) -> AlleySolution:
     """One IPOPT run of ``ocp`` from ``w`` with the round's margin and bounds."""
     planes = np.vstack([rd.planes, np.tile([0.0, 0.0, 1e3],
                                            (ocp.half_planes - rd.planes.shape[0], 1))])
@@ -210,10 +230,11 @@ def _solve(su: _Setup, rd: _Round, ocp: AlleyOcp, w: np.ndarray, th_end: float,
 
 
 def _pack(su: _Setup, ocp: AlleyOcp, nodes: list[np.ndarray], inputs: list[np.ndarray],
-          lengths: np.ndarray, polys: np.ndarray, directions: tuple[float, ...]) -> np.ndarray:
+          lengths: np.ndarray, polys: list[np.ndarray], directions: tuple[float, ...]
+          ) -> np.ndarray:
     """The decision vector with fresh separating lines for these nodes."""
-    lines = [init_lines(body_corners(node_states(x, d), su.v)[1:], polys)
-             for x, d in zip(nodes, directions, strict=True)]
+    lines = [init_lines(body_corners(node_states(x, d), su.v)[1:], pg)
+             for x, d, pg in zip(nodes, directions, polys, strict=True)]
     return ocp.pack(nodes, inputs, lengths, lines)
 
 
@@ -237,13 +258,13 @@ def _coarse(su: _Setup, rd: _Round, sd: Seed, directions: tuple[float, ...], th_
     (its nodes keep the same bounds, fewer of them: the fine OCP is not tried, which saves its
     costly infeasibility detection)."""
     ocp = _build(su, rd, len(directions), COARSE_INTERVALS, _COARSE_OPTIONS, _COARSE_MAX_ITER)
-    polys = padded(su.pieces, rd.chosen, ocp.pieces, ocp.vertices, far)
+    polys = _polys(su, rd, ocp, far)
     coarse = _resampled(_as_solution(sd, directions), COARSE_INTERVALS)
     w = _pack(su, ocp, coarse.nodes, coarse.inputs, coarse.lengths, polys, directions)
     sol = _solve(su, rd, ocp, w, th_end, polys, directions)
     tried.iterations += sol.iterations
     if sol.return_status in _INFEASIBLE:
-        tried.last, tried.kept = sol, sorted({su.pieces[i].name for i in rd.chosen})
+        tried.last, tried.kept = sol, _union(su, rd)
         return None
     if not sol.solver_success:
         return sd
@@ -263,9 +284,11 @@ def _tighten(su: _Setup, rd: _Round, out: Outcome) -> bool:
     yard = su.task.yard
     if "clearance" in out.failed and yard is not None:
         names = set(out.cert.blocking(su.task))
-        added = [i for i, pc in enumerate(su.pieces) if pc.name in names and i not in rd.chosen]
+        # the certificate names the piece, not the leg: every leg gets it
+        blocking = [i for i, pc in enumerate(su.pieces) if pc.name in names]
+        added = [i for c in rd.chosen for i in blocking if i not in c]
         more_planes = BOUNDARY in names and rd.planes.shape[0] < su.planes.shape[0]
-        rd.chosen = rd.chosen + added
+        rd.chosen = [c + [i for i in blocking if i not in c] for c in rd.chosen]
         if more_planes:
             rd.planes = su.planes
         if not added and not more_planes:  # constrained and still short: between nodes
@@ -287,7 +310,7 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
     """The rounds from one seed: solve, certify, tighten; records into ``tried``."""
     corners = _seed_corners(su, sd.nodes, directions)
     rd = _pruned(su, corners)
-    far = corners.reshape(-1, 2).max(axis=0) + 200.0
+    far = np.concatenate(corners).reshape(-1, 2).max(axis=0) + 200.0
     seed_th1 = float(sd.nodes[-1][-1, 2]) + math.pi  # the seed's branch of the slot heading
     th_end = seed_th1 + math.remainder(su.slot.heading_rad - seed_th1, 2 * math.pi)
     if COARSE_INTERVALS:
@@ -300,7 +323,7 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
     ocp: AlleyOcp | None = None
     for _ in range(_ROUNDS):
         new = _build(su, rd, len(directions))
-        polys = padded(su.pieces, rd.chosen, new.pieces, new.vertices, far)
+        polys = _polys(su, rd, new, far)
         if w is None or new is not ocp:  # a new build: fresh separating lines
             if w is not None and ocp is not None:
                 nodes, inputs, lengths, _ = ocp.unpack(w)
@@ -312,7 +335,7 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
         ocp = new
         sol = _solve(su, rd, ocp, w, th_end, polys, directions)
         tried.iterations += sol.iterations
-        tried.last, tried.kept = sol, sorted({su.pieces[i].name for i in rd.chosen})
+        tried.last, tried.kept = sol, _union(su, rd)
         if not sol.solver_success:
             return
         w = sol.w

@@ -21,7 +21,9 @@ Collision: separating lines, as in :mod:`planner.yard_ocp` (exact for convex pai
 the module docstring there says why): for each node × body × constrained piece a line
 (cos φ, sin φ)·p = β with every body corner ``req`` beyond it and every piece vertex behind.
 Pieces are the yard's obstacles and the boundary's edges (segments); the planner chooses
-which (:mod:`planner.alley`). The sizes are build-time (bucketed), the geometry, the end
+which, per leg (:mod:`planner.alley`): the collision rows are most of the KKT system that IPOPT
+factorises each iteration, and a leg far from a piece (the forward leg down the aisle, a
+pull-up) need not carry its lines. The sizes are build-time (bucketed), the geometry, the end
 target, the clearance and the vehicle are parameters: one build per process serves every task
 of the same sizes (a :class:`planner.Planner` keeps it).
 """
@@ -150,7 +152,8 @@ class AlleyOcp:
     intervals
         Arc-length intervals per leg.
     pieces, vertices
-        Build-time sizes (unused pieces are far-away dummies).
+        Build-time sizes: pieces per leg (a tuple, one per leg; an int: the same for every
+        leg; unused pieces are far-away dummies) and vertices per piece.
     continuous
         True: steering curvature continuous at the cusp.
     max_iter
@@ -163,23 +166,31 @@ class AlleyOcp:
         Number of legs (>= 2), directions from :func:`leg_directions`.
     """
 
-    def __init__(self, intervals: int, pieces: int, vertices: int, continuous: bool,
+    def __init__(self, intervals: int, pieces: int | tuple[int, ...], vertices: int,
+                 continuous: bool,
                  max_iter: int = 500, solver_options: Mapping[str, Any] | None = None,
                  half_planes: int = 4, legs: int = 2) -> None:
         n = self.n = int(intervals)
         self.directions = leg_directions(legs)
         n_legs = len(self.directions)
-        k_obs = self.pieces = int(pieces)
+        ks = self.pieces = ((int(pieces),) * n_legs if isinstance(pieces, int | np.integer)
+                            else tuple(int(k) for k in pieces))
+        if len(ks) != n_legs:
+            raise ValueError(f"pieces: one count per leg ({n_legs}), got {pieces}")
         n_v = self.vertices = int(vertices)
         n_h = self.half_planes = int(half_planes)
-        p = ca.SX.sym("p", len(_SCALARS) + 2 * k_obs * n_v + 3 * n_h)
+        kv = 2 * n_v * sum(ks)
+        p = ca.SX.sym("p", len(_SCALARS) + kv + 3 * n_h)
         q = {name: p[i] for name, i in _Q.items()}
-        verts = ca.reshape(p[len(_SCALARS):len(_SCALARS) + 2 * k_obs * n_v], 2, k_obs * n_v)
-        planes = ca.reshape(p[len(_SCALARS) + 2 * k_obs * n_v:], 3, n_h)
+        starts = np.cumsum((0, *ks))
+        verts = [ca.reshape(p[len(_SCALARS) + 2 * n_v * starts[i]:
+                              len(_SCALARS) + 2 * n_v * starts[i + 1]], 2, ks[i] * n_v)
+                 for i in range(n_legs)]
+        planes = ca.reshape(p[len(_SCALARS) + kv:], 3, n_h)
         steps = {d: _rk4_step(d, q, p) for d in (1.0, -1.0)}
         big_x = [ca.SX.sym(f"X{i}", _NX, n + 1) for i in range(n_legs)]
         big_u = [ca.SX.sym(f"U{i}", n) for i in range(n_legs)]
-        lines = [ca.SX.sym(f"S{i}", 2, n * 2 * k_obs) for i in range(n_legs)]
+        lines = [ca.SX.sym(f"S{i}", 2, n * 2 * ks[i]) for i in range(n_legs)]
         total = ca.SX.sym("L", n_legs)
         g: list[Any] = []
         for i, d in enumerate(self.directions):
@@ -189,7 +200,7 @@ class AlleyOcp:
             g.append(ca.vec(dyn))
         g.append(ca.vertcat(*_links(big_x, continuous), *_end(big_x[-1], q)))
         self.n_eq = sum(int(e.numel()) for e in g)
-        col = [self._collision(big_x[i], lines[i], d, q, verts, planes)
+        col = [self._collision(big_x[i], lines[i], d, q, verts[i], planes, ks[i])
                for i, d in enumerate(self.directions)]
         g += col
         self.n_col = sum(int(c.numel()) for c in col)
@@ -208,11 +219,11 @@ class AlleyOcp:
                                  {"x": w, "p": p, "f": cost, "g": ca.vertcat(*g)}, opts)
 
     def _collision(self, big_x: Any, lines: Any, d: float, q: dict[str, Any],
-                   verts: Any, planes: Any) -> Any:
-        """Separation constraints (>= 0) at nodes 1..N of one leg; half-planes
-        (nx, ny, c): every corner keeps n·p <= c − req (boundary edges that support the
-        drivable area, where a fixed line is exact)."""
-        n, k_obs, n_v = self.n, self.pieces, self.vertices
+                   verts: Any, planes: Any, k_obs: int) -> Any:
+        """Separation constraints (>= 0) at nodes 1..N of one leg from its ``k_obs`` pieces;
+        half-planes (nx, ny, c): every corner keeps n·p <= c − req (boundary edges that
+        support the drivable area, where a fixed line is exact)."""
+        n, n_v = self.n, self.vertices
         out = []
         for k in range(1, n + 1):
             x, y, phi, psi = big_x[0, k], big_x[1, k], big_x[2, k], big_x[4, k]
@@ -242,8 +253,8 @@ class AlleyOcp:
 
     def unpack(self, w: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray,
                                              list[np.ndarray]]:
-        """Nodes, inputs, lengths (legs,) and lines ``(N, 2, K, 2)`` per leg."""
-        n, k_obs, m = self.n, self.pieces, len(self.directions)
+        """Nodes, inputs, lengths (legs,) and lines ``(N, 2, K_leg, 2)`` per leg."""
+        n, ks, m = self.n, self.pieces, len(self.directions)
         nn = _NX * (n + 1)
         nodes = [w[i * nn:(i + 1) * nn].reshape(n + 1, _NX) for i in range(m)]
         off = m * nn
@@ -251,9 +262,10 @@ class AlleyOcp:
         off += m * n
         lengths = w[off:off + m]
         off += m
-        size = 4 * n * k_obs
-        lines = [w[off + i * size:off + (i + 1) * size].reshape(n, 2, k_obs, 2)
-                 for i in range(m)]
+        lines = []
+        for k in ks:
+            lines.append(w[off:off + 4 * n * k].reshape(n, 2, k, 2))
+            off += 4 * n * k
         return nodes, inputs, lengths, lines
 
     def pack(self, nodes: list[np.ndarray], inputs: list[np.ndarray], lengths: np.ndarray,
@@ -264,11 +276,11 @@ class AlleyOcp:
 
     def parameters(self, vehicle: VehicleParams, radius: float, sigmas: tuple[float, float],
                    req: float, axle_end: np.ndarray, heading_end: float,
-                   polygons: np.ndarray, planes: np.ndarray, w_length: float = 1.0,
+                   polygons: list[np.ndarray], planes: np.ndarray, w_length: float = 1.0,
                    w_smooth: float = 1.0) -> np.ndarray:
-        """The parameter vector; ``polygons`` ``(K, V, 2)`` and ``planes`` ``(H, 3)``
-        (unit normal, offset) in the OCP's frame."""
-        kv = 2 * self.pieces * self.vertices
+        """The parameter vector; ``polygons`` per leg ``(K_leg, V, 2)`` and ``planes``
+        ``(H, 3)`` (unit normal, offset) in the OCP's frame."""
+        kv = 2 * sum(self.pieces) * self.vertices
         p = np.zeros(len(_SCALARS) + kv + 3 * self.half_planes)
         vals = {"radius": radius, "sig_f": sigmas[0], "sig_r": sigmas[1],
                 "L0": vehicle.tractor_wheelbase_m, "a": vehicle.coupling_offset_m,
@@ -281,7 +293,8 @@ class AlleyOcp:
                 "w_smooth": w_smooth, "w_length": w_length}
         for name, v in vals.items():
             p[_Q[name]] = v
-        p[len(_SCALARS):len(_SCALARS) + kv] = np.asarray(polygons, dtype=float).reshape(-1)
+        p[len(_SCALARS):len(_SCALARS) + kv] = np.concatenate(
+            [np.asarray(pg, dtype=float).reshape(-1) for pg in polygons] + [np.zeros(0)])
         p[len(_SCALARS) + kv:] = np.asarray(planes, dtype=float).reshape(-1)
         return p
 
@@ -296,7 +309,7 @@ class AlleyOcp:
         lo[0][0] = hi[0][0] = start
         lo[-1][n, 3] = hi[-1][n, 3] = 0.0
         lo[-1][n, 4], hi[-1][n, 4] = -end_hitch, end_hitch
-        n_lines = 4 * m * n * self.pieces
+        n_lines = 4 * n * sum(self.pieces)
         lbx = np.concatenate([*(x.ravel() for x in lo), np.full(m * n, -u_max),
                               np.full(m, MIN_LEG_M), np.full(n_lines, -inf)])
         ubx = np.concatenate([*(x.ravel() for x in hi), np.full(m * n, u_max),
