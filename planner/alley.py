@@ -16,17 +16,18 @@ fails is a proof, reported ``infeasible`` with its reason. For each number of le
 1. In a frame with the start at the origin, a geometric seed (:mod:`planner.alley_seed`): the
    way out of the slot driven forward, reversed, for the last leg; the Dubins path from the
    start to where it ends before it; straight back-and-forth legs for the extra cusps.
-2. The OCP over all legs (:mod:`planner.alley_ocp`) with the pieces (obstacles, boundary
-   edges) that the seed's bodies come within :data:`PRUNE_M` of, keeping
+2. The OCP over all legs (:mod:`planner.alley_ocp`), each leg with the pieces (obstacles,
+   boundary edges) that its seed's bodies come within :data:`PRUNE_M` of, keeping
    ``clearance + margin``.
 3. The certificate (:mod:`planner.alley_cert`): each leg a certified G2 quintic chain in its
    direction (R >= R_min, that leg's sharpness), the trailer integrated through every cusp,
    hitch and clearance certified along the whole manoeuvre, the steering at each cusp
    against ``cusp_steering``, the end checked against the slot.
-4. A shortfall tightens (blocking pieces added, else the margin raised by the clearance
-   shortfall; curvature/sharpness margins shrunk) and re-solves warm, a few rounds. What still
-   fails goes to the next seed shape, then to one more leg; after the last, ``infeasible``
-   (or ``solver_failed``) with each number of legs' reason, never a silent success.
+4. A shortfall tightens (blocking pieces added to every leg, else the margin raised by the
+   clearance shortfall; curvature/sharpness margins shrunk) and re-solves warm, a few rounds.
+   What still fails goes to the next seed shape, then to one more leg; after the last,
+   ``infeasible`` (or ``solver_failed``) with each number of legs' reason, never a silent
+   success.
 
 Why one OCP over all legs: the cusp poses are the decisions that matter (where to stop, how
 far the tractor has swung away, the trailer's angle there), and each is only good in view of

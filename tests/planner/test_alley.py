@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import shapely
 
-from planner import metrics
+from planner import alley, metrics
 from planner.alley import alley_end_errors
 from planner.alley_necessary import blocked_heading, necessary_failure
+from planner.alley_ocp import AlleyOcp
 from planner.legs import arc_parameters
 from planner.plan import PlanResult, plan
 from planner.settings import PlanSettings, PlanTask
@@ -164,6 +165,27 @@ def test_too_shallow_apron_is_infeasible_with_a_reason() -> None:
     assert res.status == "infeasible"
     assert "alley dock" in res.reason
     assert res.legs == () or res.clearance_m < 0.3 or res.violations
+
+
+def test_pieces_per_leg_give_the_union_s_solution(docked: tuple[PlanTask, PlanResult],
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    # the forward leg down the aisle carries no separating lines: same optimum, fewer rows
+    task, res = docked
+    monkeypatch.setattr(alley, "PER_LEG_PIECES", False)
+    union = plan(task, ALLEY)
+    assert union.success, union.reason
+    assert [leg.length_m for leg in res.legs] == pytest.approx(
+        [leg.length_m for leg in union.legs], abs=1e-3)
+    assert res.clearance_m == pytest.approx(union.clearance_m, abs=1e-4)
+
+
+def test_a_leg_without_pieces_has_no_separating_lines() -> None:
+    n, k = 8, 4
+    per_leg, union = AlleyOcp(n, (0, k), 4, False, legs=2), AlleyOcp(n, k, 4, False, legs=2)
+    assert per_leg.pieces == (0, k) and union.pieces == (k, k)
+    assert union.n_w - per_leg.n_w == 4 * n * k  # a line (angle, offset) per node, body, piece
+    with pytest.raises(ValueError, match="one count per leg"):
+        AlleyOcp(n, (k,), 4, False, legs=2)
 
 
 def test_the_plannable_tasks_pass_the_necessary_conditions() -> None:
