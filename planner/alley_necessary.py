@@ -5,21 +5,30 @@ clearance, so the planner reports ``infeasible`` with the check's reason and sol
 When it passes nothing is claimed (the OCPs and the certificate decide).
 
 1. The start: the bodies at the start state keep the clearance (the start is fixed).
-2. The end: the trailer at the stop position along the slot, the tractor in front of it with
-   a hitch in ``[-end_hitch, end_hitch]``, keeps the clearance for some hitch in that band.
-   Checked on a grid of hitch angles with a Lipschitz bound between them (no body point moves
-   more than ``r·Δψ`` when the hitch turns by Δψ about the kingpin, ``r`` the tractor's
-   farthest corner from it; signed distances are 1-Lipschitz under body motion).
+2. The end: the parked rig keeps the clearance somewhere in the end band — the trailer axle
+   within :data:`planner.alley_cert.END_POS_TOL_M` of the stop position, the trailer heading
+   within :data:`END_HEADING_BAND_DEG` of the slot's, the hitch within ``end_hitch_deg``.
+   Checked on a grid of trailer headings and hitches with a Lipschitz bound between them: no
+   body point moves more than the position tolerance, plus ``R·Δθ1/2`` (``R`` the farthest
+   body point from the trailer axle), plus ``r·Δψ/2`` (``r`` the tractor's farthest corner
+   from the kingpin) from the nearest grid state, and signed distances are 1-Lipschitz under
+   body motion.
 3. The trailer's turn: the trailer heading is continuous through the whole manoeuvre (a cusp
    keeps both bodies' headings), so it passes every heading on the arc from its start to the
-   slot's heading, one way round or the other. If on each of the two arcs there is a heading at
-   which the trailer body *alone*, placed anywhere, cannot keep the clearance, the slot cannot
-   be reached. At a fixed heading θ the trailer axle's clear positions are the drivable area
-   minus, for every convex obstacle piece O (the yard's obstacles and the convex pieces of the
-   boundary's outside), the Minkowski sum O ⊕ (−B(θ)) grown by the clearance (B(θ) the
-   trailer's rectangle about its axle). The buffers are polygons inscribed in the true rounded
-   sets, so the computed forbidden set is a subset of the true one: an empty computed free set
-   proves an empty true one.
+   end band, one way round or the other. If on each of the two arcs there is a heading at
+   which the rig (any hitch within the vehicle's limit) placed anywhere cannot keep the
+   clearance, the slot cannot be reached. At a fixed heading θ the trailer axle's clear
+   positions are the drivable area minus, for every convex obstacle piece O (the yard's
+   obstacles and the convex pieces of the boundary's outside), the Minkowski sum O ⊕ (−B(θ))
+   grown by the clearance (B(θ) the trailer's rectangle about its axle), and minus the same
+   for the tractor at each hitch of a grid (its clearance less the Lipschitz step). The
+   buffers are polygons inscribed in the true rounded sets, so the computed forbidden set is
+   a subset of the true one: an empty computed free set proves an empty true one.
+
+The end band's heading is wider than the certificate's tolerance
+(:data:`planner.alley_cert.END_HEADING_TOL_RAD`, 0.1°, plus the trailer's integration error
+bound, which on the certificate's fine grid is orders of magnitude smaller), so a certified
+end state always lies in it.
 """
 
 from __future__ import annotations
@@ -31,20 +40,25 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.alley_cert import stop_axle
+from planner.alley_cert import END_POS_TOL_M, stop_axle
 from planner.settings import PlanSettings, PlanTask
 from vehicle.distance import outside_pieces, yard_signed_distances
 from vehicle.params import BodyOutline, VehicleParams
 from vehicle.yard import Yard, start_overlaps
 
-__all__ = ["HITCH_STEP_DEG", "TURN_HEADINGS", "blocked_heading", "necessary_failure"]
+__all__ = ["END_HEADING_BAND_DEG", "HITCH_STEP_DEG", "TURN_HEADINGS", "blocked_heading",
+           "necessary_failure"]
 
 TURN_HEADINGS = 5
 """Trailer headings tried on each arc of the turn."""
 HITCH_STEP_DEG = 1.0
 """Spacing of the hitch angles tried at a trailer heading (deg)."""
 _QUAD_SEGS = 8
+END_HEADING_BAND_DEG = 1.0
+"""Half-width of the band of trailer headings at the end that the necessary conditions
+allow (deg)."""
 _HITCH_GRID = 9
+_HEADING_GRID = 9
 _HAIR_M = 1e-6
 
 
@@ -60,16 +74,19 @@ def _start_failure(task: PlanTask, yard: Yard, v: VehicleParams) -> str | None:
 
 
 def _end_states(task: PlanTask, v: VehicleParams, end_hitch: float) -> np.ndarray:
-    """States (x, y, θ0, θ1, 0) of the parked rig for hitches across ``[-end_hitch, end_hitch]``."""
+    """States (x, y, θ0, θ1, 0) of the parked rig, the trailer axle at the stop position, on a
+    grid of trailer headings across the end band and hitches across ``[-end_hitch,
+    end_hitch]``."""
     assert task.slot is not None
     axle = stop_axle(task.slot, v, task.stop_margin_m)
-    th1 = task.slot.heading_rad
-    kingpin = axle + v.trailer_wheelbase_m * np.array([math.cos(th1), math.sin(th1)])
-    psi = np.linspace(-end_hitch, end_hitch, _HITCH_GRID)
-    th0 = th1 + psi
-    x = kingpin[0] - v.coupling_offset_m * np.cos(th0)
-    y = kingpin[1] - v.coupling_offset_m * np.sin(th0)
-    return np.column_stack([x, y, th0, np.full_like(th0, th1), np.zeros_like(th0)])
+    band = math.radians(END_HEADING_BAND_DEG)
+    grid_th1, grid_psi = np.meshgrid(
+        task.slot.heading_rad + np.linspace(-band, band, _HEADING_GRID),
+        np.linspace(-end_hitch, end_hitch, _HITCH_GRID))
+    th1, th0 = grid_th1.ravel(), (grid_th1 + grid_psi).ravel()
+    x = axle[0] + v.trailer_wheelbase_m * np.cos(th1) - v.coupling_offset_m * np.cos(th0)
+    y = axle[1] + v.trailer_wheelbase_m * np.sin(th1) - v.coupling_offset_m * np.sin(th0)
+    return np.column_stack([x, y, th0, th1, np.zeros_like(th0)])
 
 
 def _tractor_reach(v: VehicleParams) -> float:
@@ -78,14 +95,22 @@ def _tractor_reach(v: VehicleParams) -> float:
     return math.hypot(max(t.front_m - a, t.rear_overhang_m + a), t.width_m / 2)
 
 
+def _rig_reach(v: VehicleParams) -> float:
+    """Farthest body point from the trailer axle (m), at any hitch."""
+    t = v.trailer
+    return max(math.hypot(max(t.front_m, t.rear_overhang_m), t.width_m / 2),
+               v.trailer_wheelbase_m + _tractor_reach(v))
+
+
 def _end_failure(task: PlanTask, settings: PlanSettings, yard: Yard,
                  v: VehicleParams) -> str | None:
     end_hitch = math.radians(settings.end_hitch_deg)
     states = _end_states(task, v, end_hitch)
     dist = yard_signed_distances(states, v, yard)  # (body, obstacle, state)
     least = dist.min(axis=(0, 1))
-    # between two grid hitches the bodies move at most reach·Δψ/2 from the nearer one
-    slack = _tractor_reach(v) * (2 * end_hitch / (_HITCH_GRID - 1)) / 2
+    d_th1 = 2 * math.radians(END_HEADING_BAND_DEG) / (_HEADING_GRID - 1)
+    d_psi = 2 * end_hitch / (_HITCH_GRID - 1)
+    slack = END_POS_TOL_M + _rig_reach(v) * d_th1 / 2 + _tractor_reach(v) * d_psi / 2
     if float(least.max()) + slack >= yard.clearance_m:
         return None
     i = int(np.argmax(least))
@@ -171,12 +196,15 @@ def blocked_heading(yard: Yard, v: VehicleParams, heading: float) -> bool:
 
 
 def _arc_headings(start: float, end: float, sense: float) -> list[float]:
-    """:data:`TURN_HEADINGS` headings evenly strictly between ``start`` and ``end`` going
-    round in ``sense`` (±1), the middle first (the likeliest to be blocked). Any subset is
-    sound; few keep the check cheap where it passes, which needs every one of them free."""
-    span = (sense * (end - start)) % (2 * math.pi)
-    k = TURN_HEADINGS + 1
-    inner = [start + sense * span * i / k for i in range(1, k)]
+    """:data:`TURN_HEADINGS` headings spread over the arc from ``start`` round in ``sense``
+    (±1) to the near edge of the end band around ``end``, the middle first (the likeliest
+    to be blocked); none when the start is in the band. Any subset is sound; few keep the
+    check cheap where it passes, which needs every one of them free."""
+    span = (sense * (end - start)) % (2 * math.pi) - math.radians(END_HEADING_BAND_DEG)
+    if span <= 0.0:
+        return []
+    k = TURN_HEADINGS
+    inner = [start + sense * span * (2 * i - 1) / (2 * k) for i in range(1, k + 1)]
     return sorted(inner, key=lambda h: abs(sense * (h - start) - span / 2))
 
 
