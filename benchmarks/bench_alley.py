@@ -384,7 +384,7 @@ def leg_iterations(legs: list[int]) -> list[dict[str, Any]]:
         sd = seed(task, su.v, su.slot, su.offset, alley.ALLEY_INTERVALS, su.stop,
                   *SEED_SHAPES[0], dirs)
         corners = alley._seed_corners(su, sd.nodes, dirs)
-        rd = alley._pruned(su, corners)
+        rd = alley._pruned(su, corners, not alley.PER_LEG_PIECES)
         far = np.concatenate(corners).reshape(-1, 2).max(axis=0) + 200.0
         th1 = float(sd.nodes[-1][-1, 2]) + math.pi
         th_end = th1 + math.remainder(su.slot.heading_rad - th1, 2 * math.pi)

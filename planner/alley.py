@@ -184,12 +184,13 @@ def _seed_corners(su: _Setup, nodes: list[np.ndarray], directions: tuple[float, 
     return [body_corners(node_states(x, d), su.v) for x, d in zip(nodes, directions, strict=True)]
 
 
-def _pruned(su: _Setup, corners: list[np.ndarray]) -> _Round:
+def _pruned(su: _Setup, corners: list[np.ndarray], union: bool) -> _Round:
     """Per leg the pieces that leg's seed bodies come within the clearance + PRUNE_M of (a leg
-    far from a piece carries none of its lines); the half-planes any leg comes that near."""
+    far from a piece carries none of its lines), or with ``union`` every leg the pieces any
+    leg comes that near; the half-planes any leg comes that near."""
     within = su.clearance + PRUNE_M
     chosen = [near(su.pieces, c, within) if su.pieces else [] for c in corners]
-    if not PER_LEG_PIECES:
+    if union:
         chosen = [sorted(set().union(*chosen))] * len(chosen)
     every = np.concatenate(corners).reshape(-1, 2)
     reach = (every @ su.planes[:, :2].T - su.planes[:, 2]).max(axis=0)
@@ -309,10 +310,18 @@ def _tighten(su: _Setup, rd: _Round, out: Outcome) -> bool:
     return rd.hitch_max > 0.5 * su.v.max_hitch_rad
 
 
-def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tried) -> None:
-    """The rounds from one seed: solve, certify, tighten; records into ``tried``."""
+def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tried,
+                union: bool = False) -> None:
+    """The rounds from one seed: solve, certify, tighten; records into ``tried``.
+
+    With pieces per leg (:data:`PER_LEG_PIECES`, not ``union``) a leg that the solve moved
+    near a piece its seed was far from has gone through it unconstrained, and its answer is
+    no warm start: the seed is solved again with every leg's pieces on every leg.
+    """
+    union = union or not PER_LEG_PIECES
+    seed0 = sd
     corners = _seed_corners(su, sd.nodes, directions)
-    rd = _pruned(su, corners)
+    rd = _pruned(su, corners, union)
     far = np.concatenate(corners).reshape(-1, 2).max(axis=0) + 200.0
     seed_th1 = float(sd.nodes[-1][-1, 2]) + math.pi  # the seed's branch of the slot heading
     th_end = seed_th1 + math.remainder(su.slot.heading_rad - seed_th1, 2 * math.pi)
@@ -345,7 +354,14 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
         out = certify_solution(sol, su.task, su.settings, su.sigmas, su.offset)
         if tried.best is None or len(out.failed) <= len(tried.best[0].failed):
             tried.best = (out, sol)
-        if not out.failed or not _tighten(su, rd, out):
+        if not out.failed:
+            return
+        pieces = [len(c) for c in rd.chosen]
+        again = _tighten(su, rd, out)
+        if not union and [len(c) for c in rd.chosen] != pieces:
+            _solve_seed(su, seed0, directions, tried, union=True)
+            return
+        if not again:
             return
 
 
