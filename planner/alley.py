@@ -64,7 +64,7 @@ from planner.alley_cert import (
     stop_axle,
 )
 from planner.alley_necessary import necessary_failure
-from planner.alley_ocp import AlleyOcp, AlleySolution, leg_directions, node_states
+from planner.alley_ocp import MIN_LEG_M, AlleyOcp, AlleySolution, leg_directions, node_states
 from planner.alley_seed import SEED_SHAPES, Seed, init_lines, seed, yard_pieces
 from planner.pieces import Piece, body_corners, bucket, near, padded
 from planner.result import PlanResult, PlanStatus
@@ -104,6 +104,8 @@ _MAX_INTERVALS = 2 * ALLEY_INTERVALS
 _ROUNDS = 4
 _HITCH_STEP_RAD = math.radians(0.5)
 _INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
+_IDLE_LEG_M = MIN_LEG_M + 1e-3
+"""A leg this short sits on the OCP's minimum-length bound: it only moves because a cusp must."""
 _Z_MARGIN = 2e-4
 _U_MARGIN = 1e-3
 
@@ -182,12 +184,13 @@ def _seed_corners(su: _Setup, nodes: list[np.ndarray], directions: tuple[float, 
     return [body_corners(node_states(x, d), su.v) for x, d in zip(nodes, directions, strict=True)]
 
 
-def _pruned(su: _Setup, corners: list[np.ndarray]) -> _Round:
+def _pruned(su: _Setup, corners: list[np.ndarray], union: bool) -> _Round:
     """Per leg the pieces that leg's seed bodies come within the clearance + PRUNE_M of (a leg
-    far from a piece carries none of its lines); the half-planes any leg comes that near."""
+    far from a piece carries none of its lines), or with ``union`` every leg the pieces any
+    leg comes that near; the half-planes any leg comes that near."""
     within = su.clearance + PRUNE_M
     chosen = [near(su.pieces, c, within) if su.pieces else [] for c in corners]
-    if not PER_LEG_PIECES:
+    if union:
         chosen = [sorted(set().union(*chosen))] * len(chosen)
     every = np.concatenate(corners).reshape(-1, 2)
     reach = (every @ su.planes[:, :2].T - su.planes[:, 2]).max(axis=0)
@@ -307,10 +310,18 @@ def _tighten(su: _Setup, rd: _Round, out: Outcome) -> bool:
     return rd.hitch_max > 0.5 * su.v.max_hitch_rad
 
 
-def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tried) -> None:
-    """The rounds from one seed: solve, certify, tighten; records into ``tried``."""
+def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tried,
+                union: bool = False) -> None:
+    """The rounds from one seed: solve, certify, tighten; records into ``tried``.
+
+    With pieces per leg (:data:`PER_LEG_PIECES`, not ``union``) a leg that the solve moved
+    near a piece its seed was far from has gone through it unconstrained, and its answer is
+    no warm start: the seed is solved again with every leg's pieces on every leg.
+    """
+    union = union or not PER_LEG_PIECES
+    seed0 = sd
     corners = _seed_corners(su, sd.nodes, directions)
-    rd = _pruned(su, corners)
+    rd = _pruned(su, corners, union)
     far = np.concatenate(corners).reshape(-1, 2).max(axis=0) + 200.0
     seed_th1 = float(sd.nodes[-1][-1, 2]) + math.pi  # the seed's branch of the slot heading
     th_end = seed_th1 + math.remainder(su.slot.heading_rad - seed_th1, 2 * math.pi)
@@ -343,7 +354,14 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
         out = certify_solution(sol, su.task, su.settings, su.sigmas, su.offset)
         if tried.best is None or len(out.failed) <= len(tried.best[0].failed):
             tried.best = (out, sol)
-        if not out.failed or not _tighten(su, rd, out):
+        if not out.failed:
+            return
+        pieces = [len(c) for c in rd.chosen]
+        again = _tighten(su, rd, out)
+        if not union and [len(c) for c in rd.chosen] != pieces:
+            _solve_seed(su, seed0, directions, tried, union=True)
+            return
+        if not again:
             return
 
 
@@ -358,6 +376,83 @@ def _try_legs(su: _Setup, legs: int) -> _Tried:
         if tried.best is not None:
             break  # solved: tightening, not the seed, is the issue
     return tried
+
+
+def kept_legs(lengths: tuple[float, ...]) -> list[list[int]]:
+    """The manoeuvre without its legs on the OCP's minimum length, as groups of the legs
+    driven as one.
+
+    Such a leg may be there only because the number of legs is fixed, or it may turn the
+    truck on the spot (a short back-and-forth with other steering), which fewer legs cannot:
+    the planner re-solves without it and keeps the fewer legs only when they certify. A first
+    such leg is dropped, an interior one too, and the legs before and after it (one direction)
+    become one leg. What remains still alternates and ends reversing, so it is the manoeuvre
+    :func:`planner.alley_ocp.leg_directions` gives for that many legs.
+    """
+    groups = [[i] for i in range(len(lengths))]
+
+    def idle(g: list[int]) -> bool:
+        return len(g) == 1 and lengths[g[0]] <= _IDLE_LEG_M
+
+    while len(groups) > 2:
+        j = next((j for j in range(len(groups) - 1) if idle(groups[j])), None)
+        if j is None:
+            break
+        groups = (groups[1:] if j == 0 else
+                  [*groups[:j - 1], groups[j - 1] + groups[j + 1], *groups[j + 2:]])
+    return groups
+
+
+def _on_branch(nodes: np.ndarray, phi: float) -> np.ndarray:
+    """``nodes`` with φ shifted by whole turns to start nearest ``phi``."""
+    out = nodes.copy()
+    out[:, 2] += 2 * math.pi * round((phi - nodes[0, 2]) / (2 * math.pi))
+    return out
+
+
+def _joined(sol: AlleySolution, legs: list[int], n: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """``sol``'s ``legs`` (one direction) driven one after another as one leg of ``n``
+    intervals: nodes linear in s, inputs piecewise constant; and its length."""
+    ends, starts, inputs = [], [], []
+    nodes: list[np.ndarray] = []
+    s0 = 0.0
+    for i in legs:
+        u, length = sol.inputs[i], sol.lengths[i]
+        grid = s0 + np.linspace(0.0, length, u.size + 1)
+        starts.append(grid)
+        ends.append(grid[1:])
+        # φ flipped by ±π at each cusp left out: back onto the branch driven so far
+        nodes.append(_on_branch(sol.nodes[i], nodes[-1][-1, 2]) if nodes else sol.nodes[i])
+        inputs.append(u)
+        s0 += length
+    src, x = np.concatenate(starts), np.vstack(nodes)
+    dst = np.linspace(0.0, s0, n + 1)
+    node = np.column_stack([np.interp(dst, src, x[:, j]) for j in range(x.shape[1])])
+    at = np.minimum(np.searchsorted(np.concatenate(ends), dst[:-1], side="right"),
+                    sum(u.size for u in inputs) - 1)
+    return node, np.concatenate(inputs)[at], s0
+
+
+def _fewer_legs(su: _Setup, tried: _Tried) -> _Tried | None:
+    """``tried``'s certified manoeuvre re-solved without its idle legs (:func:`kept_legs`),
+    warm from what remains; None when it has none or that does not certify. Fewest legs
+    first: fewer legs failed from their own seeds, and this solution may be a better one."""
+    assert tried.best is not None
+    sol = tried.best[1]
+    groups = kept_legs(sol.lengths)
+    if len(groups) == len(sol.lengths):
+        return None
+    nodes: list[np.ndarray] = []
+    inputs, lengths = [], []
+    for g in groups:
+        x, u, length = _joined(sol, g, ALLEY_INTERVALS)
+        nodes.append(_on_branch(x, nodes[-1][-1, 2] + math.pi) if nodes else x)  # the cusp link
+        inputs.append(u)
+        lengths.append(length)
+    sd = Seed(nodes, inputs, np.array(lengths))
+    fewer = _Tried(len(groups))
+    _solve_seed(su, sd, leg_directions(len(groups)), fewer)
+    return fewer if fewer.certified else None
 
 
 # ----------------------------------------------------------------------------- result
@@ -477,6 +572,10 @@ def plan_alley(task: PlanTask, settings: PlanSettings, planner: Planner) -> Plan
         iterations += tried.iterations
         tries.append(tried)
         if tried.certified:
+            fewer = _fewer_legs(su, tried)
+            if fewer is not None:
+                iterations += fewer.iterations
+                tried = fewer
             out, sol = tried.best  # type: ignore[misc]
             status: PlanStatus = ("solved" if sol.return_status == "Solve_Succeeded"
                                   else "acceptable")
