@@ -31,13 +31,17 @@ from planner.verify import verify as _verify
 from vehicle.params import VehicleParams
 from vehicle.yard import Slot
 
-__all__ = ["END_HEADING_TOL_RAD", "END_POS_TOL_M", "AlleyEnd", "Outcome", "alley_end_errors",
+__all__ = ["END_HEADING_BAND_RAD", "END_HEADING_TOL_RAD", "END_POS_TOL_M", "AlleyEnd", "Outcome",
+           "alley_end_errors",
            "certify_solution", "leg_names", "stop_axle"]
 
 END_POS_TOL_M = 0.01
 """Allowed distance of the trailer axle from the stop position (m)."""
 END_HEADING_TOL_RAD = math.radians(0.1)
-"""Allowed trailer heading error at the end (rad)."""
+"""Allowed trailer heading error at the end (rad), plus the trailer's integration error bound."""
+END_HEADING_BAND_RAD = math.radians(1.0)
+"""The most the tolerance and the integration error bound may add up to: a certified end
+lies in this band, which the necessary conditions (:mod:`planner.alley_necessary`) rely on."""
 
 
 @dataclass(frozen=True)
@@ -163,7 +167,8 @@ def _end_checks(trace: LegTrace, task: PlanTask, settings: PlanSettings
     failed = []
     if violations["end_position"] > END_POS_TOL_M:
         failed.append("end_position")
-    if violations["end_trailer_heading"] > END_HEADING_TOL_RAD + err:
+    if (violations["end_trailer_heading"] > END_HEADING_TOL_RAD + err
+            or END_HEADING_TOL_RAD + err > END_HEADING_BAND_RAD):
         failed.append("end_trailer_heading")
     if violations["end_hitch"] > 0.0:
         failed.append("end_hitch")

@@ -25,10 +25,10 @@ When it passes nothing is claimed (the OCPs and the certificate decide).
    buffers are polygons inscribed in the true rounded sets, so the computed forbidden set is
    a subset of the true one: an empty computed free set proves an empty true one.
 
-The end band's heading is wider than the certificate's tolerance
-(:data:`planner.alley_cert.END_HEADING_TOL_RAD`, 0.1°, plus the trailer's integration error
-bound, which on the certificate's fine grid is orders of magnitude smaller), so a certified
-end state always lies in it.
+The end band's half-width in heading is the certificate's cap
+(:data:`planner.alley_cert.END_HEADING_BAND_RAD`) on its tolerance
+(:data:`planner.alley_cert.END_HEADING_TOL_RAD`) plus the trailer's integration error bound:
+a certificate whose sum exceeds it fails, so a certified end state always lies in the band.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.alley_cert import END_POS_TOL_M, stop_axle
+from planner.alley_cert import END_HEADING_BAND_RAD, END_POS_TOL_M, stop_axle
 from planner.settings import PlanSettings, PlanTask
 from vehicle.distance import outside_pieces, yard_signed_distances
 from vehicle.params import BodyOutline, VehicleParams
@@ -54,9 +54,9 @@ TURN_HEADINGS = 5
 HITCH_STEP_DEG = 1.0
 """Spacing of the hitch angles tried at a trailer heading (deg)."""
 _QUAD_SEGS = 8
-END_HEADING_BAND_DEG = 1.0
+END_HEADING_BAND_DEG = math.degrees(END_HEADING_BAND_RAD)
 """Half-width of the band of trailer headings at the end that the necessary conditions
-allow (deg)."""
+allow (deg): every certified end lies in it (:data:`planner.alley_cert.END_HEADING_BAND_RAD`)."""
 _HITCH_GRID = 9
 _HEADING_GRID = 9
 _HAIR_M = 1e-6
