@@ -533,10 +533,14 @@ def _failed(task: PlanTask, settings: PlanSettings, tries: list[_Tried], iterati
             t0: float) -> PlanResult:
     """Nothing certified with up to max_legs legs: the status and every attempt's reason."""
     why = "; ".join(_why(tr, task) for tr in tries)
-    text = (f"No certified alley dock with up to {settings.max_legs} legs ({why}); the apron "
-            f"is too shallow for this start." if all(tr.best is None for tr in tries)
-            else f"No certified alley dock with up to {settings.max_legs} legs ({why}).")
     solved = [tr for tr in tries if tr.best is not None]
+    every_infeasible = all(tr.last is not None and tr.last.return_status in _INFEASIBLE
+                           for tr in tries)
+    text = f"No certified alley dock with up to {settings.max_legs} legs ({why})" + (
+        "." if solved else
+        "; IPOPT finds every attempt locally infeasible: the apron is likely too shallow for "
+        "this start (a local solver's verdict, not a proof)." if every_infeasible else
+        "; no attempt converged (this does not show that none exists).")
     if solved:  # the fewest legs that solved, certified short
         out, sol = solved[0].best  # type: ignore[misc]
         return _result(task, settings, out, sol, "infeasible", text, iterations, t0)

@@ -165,6 +165,8 @@ def test_too_shallow_apron_is_infeasible_with_a_reason() -> None:
     assert res.status == "infeasible"
     assert "alley dock" in res.reason
     assert res.legs == () or res.clearance_m < 0.3 or res.violations
+    # a local solver's verdict says so; only the necessary conditions claim a proof
+    assert "not a proof" in res.reason or "necessary condition" in res.reason
 
 
 def test_pieces_per_leg_give_the_union_s_solution(docked: tuple[PlanTask, PlanResult],
