@@ -42,19 +42,46 @@ def test_fewer_than_two_legs_is_no_alley_dock() -> None:
         leg_directions(1)
 
 
+def _one_cusp_and_default(task: PlanTask) -> tuple[PlanTask, PlanResult, PlanResult]:
+    """``task`` planned with one cusp at most, and with the default legs."""
+    return (task, plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=2)),
+            plan(task, PlanSettings(manoeuvre="alley-dock")))
+
+
+def _assert_one_cusp_infeasible(one: PlanResult) -> None:
+    assert not one.success and one.status == "infeasible"
+    assert "up to 2 legs" in one.reason and "one cusp" in one.reason
+
+
+def _assert_legs_certified(task: PlanTask, res: PlanResult) -> None:
+    """Clearance, hitch and R_min from the result; each leg's sharpness certified, no slack."""
+    assert res.clearance_m >= task.yard.clearance_m  # type: ignore[union-attr]
+    assert res.max_hitch_deg <= VEHICLE.max_hitch_deg
+    assert res.min_radius_m >= task.min_radius_m
+    sig_f = task.sharpness_per_m2
+    sig_r = sig_f * VEHICLE.forward_speed_mps / VEHICLE.reverse_speed_mps
+    for leg in res.legs:
+        bound = sig_f if leg.direction == "forward" else sig_r
+        assert certified_rate(leg.curve, bound) <= bound
+
+
+def _assert_docked(task: PlanTask, res: PlanResult) -> None:
+    last = res.legs[-1].samples
+    end = alley_end_errors(np.array([last.x_m[-1], last.y_m[-1], last.tractor_heading_rad[-1],
+                                     last.trailer_heading_rad[-1], 0.0]), SLOT, VEHICLE,
+                           task.stop_margin_m)
+    assert abs(end.lateral_m) <= 0.01 and abs(end.along_m) <= 0.01
+    assert abs(end.hitch_rad) <= math.radians(1.0)
+
+
 @pytest.fixture(scope="module")
 def from_the_wall() -> tuple[PlanTask, PlanResult, PlanResult]:
-    task = _task(*WALL_START)
-    one = plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=2))
-    more = plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=4))
-    return task, one, more
+    return _one_cusp_and_default(_task(*WALL_START))
 
 
 def test_one_cusp_cannot_dock_from_the_wall(
         from_the_wall: tuple[PlanTask, PlanResult, PlanResult]) -> None:
-    _, one, _ = from_the_wall
-    assert not one.success and one.status == "infeasible"
-    assert "up to 2 legs" in one.reason and "one cusp" in one.reason
+    _assert_one_cusp_infeasible(from_the_wall[1])
 
 
 def test_a_backing_start_docks_from_the_wall_certified(
@@ -64,15 +91,8 @@ def test_a_backing_start_docks_from_the_wall_certified(
     # fewest legs first: three legs certified, so four are not tried
     assert [leg.direction for leg in res.legs] == ["reverse", "forward", "reverse"]
     assert "2 cusps" in res.reason
-    assert res.clearance_m >= 0.3 and res.max_hitch_deg <= VEHICLE.max_hitch_deg
-    assert res.min_radius_m >= task.min_radius_m
+    _assert_legs_certified(task, res)
     assert res.length_m == pytest.approx(sum(leg.length_m for leg in res.legs))
-    sig_f = task.sharpness_per_m2
-    sig_r = sig_f * VEHICLE.forward_speed_mps / VEHICLE.reverse_speed_mps
-    for leg in res.legs:
-        bound = sig_f if leg.direction == "forward" else sig_r
-        # certified, no slack
-        assert certified_rate(leg.curve, bound) <= bound
     # each cusp joins the legs: position, both bodies' headings
     for a, b in zip(res.legs[:-1], res.legs[1:], strict=True):
         sa, sb = a.samples, b.samples
@@ -84,12 +104,7 @@ def test_a_backing_start_docks_from_the_wall_certified(
     s0 = res.legs[0].samples
     assert math.hypot(s0.x_m[0] - WALL_START[0], s0.y_m[0] - WALL_START[1]) < 1e-6
     assert abs(math.remainder(s0.tractor_heading_rad[0] - WALL_START[2], 2 * math.pi)) < 1e-6
-    last = res.legs[-1].samples
-    end = alley_end_errors(np.array([last.x_m[-1], last.y_m[-1], last.tractor_heading_rad[-1],
-                                     last.trailer_heading_rad[-1], 0.0]), SLOT, VEHICLE,
-                           task.stop_margin_m)
-    assert abs(end.lateral_m) <= 0.01 and abs(end.along_m) <= 0.01
-    assert abs(end.hitch_rad) <= math.radians(1.0)
+    _assert_docked(task, res)
     # with pull-ups the violations are keyed per leg
     assert {k.split(".")[0] for k in res.violations if "." in k} == {"leg0", "leg1", "leg2"}
 
@@ -138,18 +153,13 @@ def _dead_end_task() -> PlanTask:
 
 @pytest.fixture(scope="module")
 def at_the_dead_end() -> tuple[PlanTask, PlanResult, PlanResult]:
-    task = _dead_end_task()
-    one = plan(task, PlanSettings(manoeuvre="alley-dock", max_legs=2))
-    more = plan(task, PlanSettings(manoeuvre="alley-dock"))
-    return task, one, more
+    return _one_cusp_and_default(_dead_end_task())
 
 
 def test_one_cusp_cannot_dock_at_the_dead_end(
         at_the_dead_end: tuple[PlanTask, PlanResult, PlanResult]) -> None:
-    _, one, _ = at_the_dead_end
-    assert not one.success and one.status == "infeasible"
-    assert "up to 2 legs" in one.reason and "one cusp" in one.reason
-    assert "boundary" in one.reason  # the end wall is what blocks
+    _assert_one_cusp_infeasible(at_the_dead_end[1])
+    assert "boundary" in at_the_dead_end[1].reason  # the end wall is what blocks
 
 
 def test_the_default_legs_dock_at_the_dead_end_certified(
@@ -159,22 +169,10 @@ def test_the_default_legs_dock_at_the_dead_end_certified(
     assert res.success, res.reason
     assert res.status in ("solved", "acceptable")
     assert [leg.direction for leg in res.legs] == ["reverse", "forward", "reverse"]
-    assert res.clearance_m >= task.yard.clearance_m  # type: ignore[union-attr]
-    assert res.max_hitch_deg <= VEHICLE.max_hitch_deg
-    assert res.min_radius_m >= task.min_radius_m
-    sig_f = task.sharpness_per_m2
-    sig_r = sig_f * VEHICLE.forward_speed_mps / VEHICLE.reverse_speed_mps
-    for leg in res.legs:
-        bound = sig_f if leg.direction == "forward" else sig_r
-        assert certified_rate(leg.curve, bound) <= bound
+    _assert_legs_certified(task, res)
     # the tractor never reaches past the end wall (its rear axle is at least the smaller of
     # the half width and the rear overhang inside the body)
     inside = min(VEHICLE.tractor.width_m / 2, VEHICLE.tractor.rear_overhang_m)
     for leg in res.legs:
         assert max(leg.samples.x_m) <= 2.1 - 0.3 - inside
-    last = res.legs[-1].samples
-    end = alley_end_errors(np.array([last.x_m[-1], last.y_m[-1], last.tractor_heading_rad[-1],
-                                     last.trailer_heading_rad[-1], 0.0]), SLOT, VEHICLE,
-                           task.stop_margin_m)
-    assert abs(end.lateral_m) <= 0.01 and abs(end.along_m) <= 0.01
-    assert abs(end.hitch_rad) <= math.radians(1.0)
+    _assert_docked(task, res)
