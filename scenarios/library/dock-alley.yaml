@@ -20,4 +20,4 @@ yard:
   clearance_m: 0.3
   apron_depth_m: 36.0
   apron_half_width_m: 60.0
-  stalls: {width_m: 3.6, left: 3, right: 3, occupied: [-3, -2, -1, 1, 2, 3], parked: trailer}
+  stalls: {left: 3, right: 3, occupied: [-3, -2, -1, 1, 2, 3], parked: trailer}

@@ -17,6 +17,7 @@ from shapely.geometry import Polygon
 
 from scenarios.spec.schema import Scenario
 from scenarios.spec.yard_build import obstacle_kinds, yard_slot
+from scenarios.spec.yard_spec import stall_width_m
 from vehicle.geometry import tractor_polygon, trailer_polygon
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Slot, Yard
@@ -89,7 +90,7 @@ def draw_yard(ax: Axes, scenario: Scenario, yard: Yard | None) -> None:
         st = spec.stalls
         slot = yard_slot(scenario)
         for n, k in enumerate([*range(-st.right, 0), *range(1, st.left + 1)]):
-            pts = _stall_outline(slot, st.width_m, k)
+            pts = _stall_outline(slot, stall_width_m(st, slot.width_m), k)
             ring = np.vstack([pts, pts[:1]])
             ax.plot(ring[:, 0], ring[:, 1], color="0.5", linewidth=0.8, linestyle=":",
                     label="stalls" if n == 0 else None)

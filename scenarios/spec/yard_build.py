@@ -14,7 +14,7 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from scenarios.spec.schema import Scenario
-from scenarios.spec.yard_spec import ObstacleSpec, YardSpec
+from scenarios.spec.yard_spec import ObstacleSpec, YardSpec, stall_width_m
 from vehicle.distance import BODIES, yard_signed_distances
 from vehicle.yard import BOUNDARY, Obstacle, Slot, Yard, YardError, box_polygon, dock_yard
 
@@ -90,10 +90,13 @@ def _check_sections(scenario: Scenario, spec: YardSpec) -> None:
         return
     trailer = scenario.vehicle.trailer.width_m
     need = trailer + 2 * spec.clearance_m
-    if st.width_m < need:
-        raise YardInputError("yard.stalls.width_m",
-                          f"{st.width_m} m is narrower than the trailer plus twice the "
-                          f"clearance; allowed: >= {need:g} m (vehicle.trailer.width_m "
+    width = stall_width_m(st, scenario.slot.width_m)
+    if width < need:
+        # omitted, the stall width is the slot's: the key to fix is then slot.width_m
+        key = "yard.stalls.width_m" if st.width_m is not None else "slot.width_m"
+        raise YardInputError(key,
+                          f"{width} m (the stall width) is narrower than the trailer plus "
+                          f"twice the clearance; allowed: >= {need:g} m (vehicle.trailer.width_m "
                           f"{trailer:g} + 2 × yard.clearance_m {spec.clearance_m:g})")
     allowed = [*range(-st.right, 0), *range(1, st.left + 1)]
     bad = [k for k in st.occupied if k not in allowed]
@@ -169,7 +172,7 @@ def build_yard(scenario: Scenario) -> Yard | None:
         yard = dock_yard(
             slot, clearance_m=spec.clearance_m, apron_depth_m=spec.apron_depth_m,
             apron_half_width_m=spec.apron_half_width_m, boundary=boundary,
-            stall_width_m=None if st is None else st.width_m,
+            stall_width_m=None if st is None else stall_width_m(st, slot.width_m),
             left=0 if st is None else st.left, right=0 if st is None else st.right,
             occupied=() if st is None else tuple(st.occupied),
             parked="trailer" if st is None else st.parked,

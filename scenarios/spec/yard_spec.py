@@ -44,8 +44,9 @@ class ObstacleSpec(_Section):
 
 
 class StallsSpec(_Section):
-    width_m: float = Field(gt=0)
-    """Stall centre spacing (stall k's centre line lies k·width_m beside the slot's)."""
+    width_m: float | None = Field(None, gt=0)
+    """Stall centre spacing (stall k's centre line lies k·width_m beside the slot's); omitted,
+    the slot's ``width_m``, so varying ``slot.width_m`` varies every stall with it."""
     left: int = Field(0, ge=0)
     """Stalls to the slot's left, looking out of it (numbered 1, 2, ...)."""
     right: int = Field(0, ge=0)
@@ -54,6 +55,11 @@ class StallsSpec(_Section):
     """Stalls holding a parked vehicle: numbers in -right..-1 and 1..left."""
     parked: Literal["trailer", "rig"] = "trailer"
     """What an occupied stall holds: a trailer, or a trailer with its tractor (a rig)."""
+
+
+def stall_width_m(stalls: StallsSpec, slot_width_m: float) -> float:
+    """The stall pitch: ``stalls.width_m`` when given, else the slot's width."""
+    return slot_width_m if stalls.width_m is None else stalls.width_m
 
 
 class YardSpec(_Section):
