@@ -53,8 +53,15 @@ def _number(text: str, spec: str) -> float:
     return value
 
 
+def _whole(text: str) -> bool:
+    """Written as a whole number (``4``, ``-12``; not ``4.0`` or ``1e1``)."""
+    return text.strip().lstrip("+-").isdigit()
+
+
 def parse_vary(spec: str) -> Variation:
-    """``KEY=a,b,c`` (values read as YAML) or ``KEY=start:stop:count`` (inclusive, even steps)."""
+    """``KEY=a,b,c`` (values read as YAML) or ``KEY=start:stop:count`` (inclusive, even steps;
+    whole numbers when the ends are written as whole numbers and every value is one, so
+    ``plant.seed=0:4:5`` gives the seeds 0, 1, 2, 3, 4)."""
     key, sep, raw = spec.partition("=")
     key = key.strip()
     if not sep or not key or not raw.strip():
@@ -72,10 +79,13 @@ def parse_vary(spec: str) -> Variation:
                              f"got {parts[2]!r}") from None
         if count < 1:
             raise InputError(f"--vary {spec}: count must be >= 1, got {count}")
-        if count == 1:
-            return Variation(key, (start,))
-        step = (stop - start) / (count - 1)
-        return Variation(key, tuple(round(start + i * step, 12) for i in range(count)))
+        step = 0.0 if count == 1 else (stop - start) / (count - 1)
+        values = tuple(round(start + i * step, 12) for i in range(count))
+        if _whole(parts[0]) and _whole(parts[1]) and all(v.is_integer() for v in values):
+            # whole-number ends and steps give whole numbers, as "0,1,2" would: integer
+            # keys (plant.seed) accept them, and number keys take them as numbers too
+            return Variation(key, tuple(int(v) for v in values))
+        return Variation(key, values)
     values = []
     for item in raw.split(","):
         if not item.strip():

@@ -29,6 +29,15 @@ def test_parse_list_and_range():
     assert parse_vary("start.x_m=-12:-8:1").values == (-12.0,)
 
 
+def test_a_whole_number_range_gives_whole_numbers_an_integer_key_accepts():
+    seeds = parse_vary("plant.seed=0:4:5").values
+    assert seeds == (0, 1, 2, 3, 4) and all(type(v) is int for v in seeds)
+    assert all(type(v) is float for v in parse_vary("start.x_m=0:1:3").values)  # 0, 0.5, 1
+    assert all(type(v) is float for v in parse_vary("start.x_m=0.0:4:5").values)
+    cases = build_cases("dock-alley", (), [parse_vary("plant.seed=0:4:5")])
+    assert [c.overrides for c in cases][:2] == [("plant.seed=0",), ("plant.seed=1",)]
+
+
 @pytest.mark.parametrize(("spec", "needle"), [
     ("start.heading_deg", "expected KEY=SPEC"),
     ("start.heading_deg=0:30", "a range is start:stop:count"),
