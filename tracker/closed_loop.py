@@ -9,6 +9,9 @@ checks of the final true state (:func:`parked_checks`), not by the solver; in a 
 the certified clearance of the whole driven motion (no contact at any time). With
 ``estimate_trailer_length`` the trailer's length is estimated from the measurements as the
 loop runs (:mod:`tracker.estimation`) and given to the controller's model and references.
+A manoeuvre with legs ends standing still for a few steps; when the mean measured hitch
+there exceeds ``settle_hitch_deg`` the truck settles it with a short shuffle
+(:mod:`tracker.settle`) before the final state is judged.
 """
 
 from __future__ import annotations
@@ -31,12 +34,17 @@ from tracker.results import (
 )
 from tracker.retarget import RetargetedLeg
 from tracker.settings import PHASES, TrackerSettings
+from tracker.settle import settle_inputs
 from vehicle.clearance import ClearanceReport, certify_trajectory_clearance
 from vehicle.geometry import swept_envelope
 from vehicle.kinematics import hitch_angle, trailer_axle
 
 __all__ = ["STATUSES", "Controller", "PlantLike", "TrackResult", "TrackingError",
            "parked_checks", "run"]
+
+SETTLE = "settle"
+"""Phase label of the hitch-settling shuffle at the end of a manoeuvre with legs."""
+_SETTLE_HOLD_STEPS = 5
 
 STATUSES = TRACK_STATUSES
 """Possible :attr:`TrackResult.status` values (:data:`tracker.results.TRACK_STATUSES`)."""
@@ -175,7 +183,8 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
     status: TrackStatus | None = None
     reason = ""
 
-    def apply(u: np.ndarray, label: str, sr: StepResult | None) -> None:
+    def apply(u: np.ndarray, label: str, sr: StepResult | None,
+              open_loop: str = "braking") -> None:
         nonlocal t, v_prev, x_meas
         applied = plant.saturate(u, dt)
         plant.step(applied, dt)
@@ -188,7 +197,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
         model_l1.append(reference.lengths[2] if estimator is None
                         else float(estimator.lengths[2]))
         if sr is None:
-            rec.add(applied, label, "braking", 0, 0.0, False, t, plant.state, x_meas)
+            rec.add(applied, label, open_loop, 0, 0.0, False, t, plant.state, x_meas)
         else:
             rec.add(applied, label, sr.status, sr.iterations, sr.solve_time_s, sr.fallback, t,
                     plant.state, x_meas)
@@ -243,6 +252,11 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
             status, reason = "not_straightened", _straighten_shortfall(x_meas, reference, ref)
         if status:
             break
+    if not status and reference.legs and stages[-1][0] == "reverse" and s.settle_hitch_deg > 0:
+        lengths = reference.lengths if estimator is None else tuple(estimator.lengths)
+        for u in _settle_hitch(rec, x_meas, lengths, reference, s, dt,
+                               lambda: apply(np.zeros(2), "reverse", None, "hold")):
+            apply(u, SETTLE, None, "open-loop")
     states = np.array(rec.state)
     true_lengths = getattr(plant, "true_params", reference.params).lengths
     env = None
@@ -297,6 +311,26 @@ def _stage_reference(reference: Reference, name: str, leg_index: int, x_meas: np
     if estimator is None:
         return leg
     return RetargetedLeg(leg, lambda: estimator.lengths)
+
+
+def _settle_hitch(rec: _Recorder, x_meas: np.ndarray, lengths: Any, reference: Reference,
+                  s: TrackerSettings, dt: float, hold: Any) -> list[np.ndarray]:
+    """The shuffle that settles the hitch in the stall, or nothing when it is settled.
+
+    The truck first stands still for a few steps (``hold``); the hitch it judges is the mean
+    of those at-rest measurements, so one noisy sample neither starts nor shapes the shuffle.
+    """
+    start = len(rec.measured)
+    for _ in range(_SETTLE_HOLD_STEPS):
+        hold()
+    at_rest = np.array(rec.measured[start:])
+    hitch = float(np.mean(hitch_angle(at_rest)))
+    if abs(math.degrees(hitch)) <= s.settle_hitch_deg:
+        return []
+    p = reference.params
+    return settle_inputs(hitch, float(np.mean(at_rest[:, 4])), s.settle_distance_m, lengths,
+                         p.max_steer_rad, 0.5 * p.max_steer_rate_radps,
+                         reference.reverse_speed, reference.accel, dt)
 
 
 def _check_matching(reference: Reference, controller: Controller) -> None:

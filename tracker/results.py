@@ -93,10 +93,12 @@ class TrackResult:
     inputs: np.ndarray
     """(n, 2) applied input (v, δ̇), zero-order hold over each step (after actuator limits)."""
     phase: np.ndarray
-    """(n,) phase of each step ('forward', 'straighten', 'reverse', or 'braking' after
-    failures)."""
+    """(n,) phase of each step ('forward', 'straighten', 'reverse', 'braking' after
+    failures, or 'settle': the shuffle that settles the hitch at the end of a manoeuvre
+    with legs, :mod:`tracker.settle`)."""
     step_status: np.ndarray
-    """(n,) solver status of each step."""
+    """(n,) solver status of each step ('hold' and 'open-loop' where no solver ran: the
+    at-rest wait ending a manoeuvre with legs and the settling shuffle)."""
     iterations: np.ndarray
     """(n,) solver iterations of each step."""
     solve_time_s: np.ndarray

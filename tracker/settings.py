@@ -249,6 +249,13 @@ class TrackerSettings:
     """After this many failed solves in a row the truck brakes to a stop and the run ends."""
     standstill_mps: float = 0.01
     """Speed below which the truck counts as stopped (phase changes need a stop)."""
+    settle_hitch_deg: float = 1.5
+    """A manoeuvre with legs that ends in the stall with |hitch| above this (the mean of a
+    few at-rest measurements) settles it before the stop counts: forward
+    ``settle_distance_m`` steered to straighten the tractor, then back as far, straight
+    (:mod:`tracker.settle`); 0: never. Below ``tolerances.hitch_deg``."""
+    settle_distance_m: float = 1.0
+    """How far the hitch-settling shuffle drives forward, then back [m]."""
     estimate_trailer_length: bool = True
     """Estimate the trailer's length (kingpin to axle) online from the measured headings,
     hitch and steering (:class:`tracker.estimation.TrailerLengthEstimator`) and give it to
@@ -295,6 +302,8 @@ class TrackerSettings:
             _finite(owner, name, getattr(self, name), minimum=0.0)
         for name in ("straighten_hitch_deg", "phase_timeout_s", "max_time_s", "standstill_mps"):
             _finite(owner, name, getattr(self, name), minimum=0.0, strict=True)
+        _finite(owner, "settle_hitch_deg", self.settle_hitch_deg, minimum=0.0)
+        _finite(owner, "settle_distance_m", self.settle_distance_m, minimum=0.0, strict=True)
         if not isinstance(self.estimate_trailer_length, bool):
             raise ValueError(f"{owner}.estimate_trailer_length must be true or false, "
                              f"got {self.estimate_trailer_length!r}")
@@ -302,6 +311,9 @@ class TrackerSettings:
             if not isinstance(getattr(self, name), cls):
                 raise ValueError(f"{owner}.{name} must be a {cls.__name__}, "
                                  f"got {type(getattr(self, name)).__name__}")
+        if self.settle_hitch_deg >= self.tolerances.hitch_deg:
+            raise ValueError(f"{owner}.settle_hitch_deg must be below tolerances.hitch_deg = "
+                             f"{self.tolerances.hitch_deg}, got {self.settle_hitch_deg!r}")
         if not isinstance(self.solver_options, Mapping):
             raise ValueError(f"{owner}.solver_options must be a mapping, "
                              f"got {type(self.solver_options).__name__}")
