@@ -80,12 +80,12 @@ def parse_vary(spec: str) -> Variation:
         if count < 1:
             raise InputError(f"--vary {spec}: count must be >= 1, got {count}")
         step = 0.0 if count == 1 else (stop - start) / (count - 1)
-        values = tuple(round(start + i * step, 12) for i in range(count))
-        if _whole(parts[0]) and _whole(parts[1]) and all(v.is_integer() for v in values):
+        points = tuple(round(start + i * step, 12) for i in range(count))
+        if _whole(parts[0]) and _whole(parts[1]) and all(v.is_integer() for v in points):
             # whole-number ends and steps give whole numbers, as "0,1,2" would: integer
             # keys (plant.seed) accept them, and number keys take them as numbers too
-            return Variation(key, tuple(int(v) for v in values))
-        return Variation(key, values)
+            return Variation(key, tuple(int(v) for v in points))
+        return Variation(key, points)
     values = []
     for item in raw.split(","):
         if not item.strip():

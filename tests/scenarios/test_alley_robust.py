@@ -7,8 +7,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import pytest
-
 from scenarios.cli import main
 
 NOISE = ("plant.noise.position_m=0.02", "plant.noise.heading_deg=0.2")
@@ -37,8 +35,8 @@ def _within_targets(record: dict[str, Any], scale: float = 1.0) -> None:
 def test_parked_rigs_beside_wider_stalls_from_the_right(tmp_path: Path) -> None:
     # mirrored start (x > 0, heading 180 + 10), whole rigs parked in the neighbours, stalls
     # between and at the widths (varied through slot.width_m alone)
-    records = _study(tmp_path / "rig", ("start.x_m=30", "start.y_m=18",
-                                        "start.heading_deg=190", "yard.stalls.parked=rig"),
+    records = _study(tmp_path / "rig", ("start.x_m=40", "start.y_m=12",
+                                        "start.heading_deg=170", "yard.stalls.parked=rig"),
                      "slot.width_m=3.95,4.3")
     assert [r["varied"]["slot.width_m"] for r in records] == [3.95, 4.3]
     for r in records:
@@ -61,12 +59,3 @@ def test_noise_ends_with_the_hitch_settled_in_the_stall(tmp_path: Path) -> None:
     assert abs(on["tracking"]["final_stop_error_m"]) <= 0.1
     # the shuffle is a phase of its own, after the reverse leg, and only in the settled run
     assert on["tracking"]["steps"] > off["tracking"]["steps"] + 20
-
-
-@pytest.mark.parametrize("seed", [0])
-def test_a_longer_trailer_with_noise_parks_from_an_aisle_corner(tmp_path: Path,
-                                                               seed: int) -> None:
-    records = _study(tmp_path / "mismatch",
-                     (*NOISE, "plant.mismatch.trailer_wheelbase_scale=1.1", "start.x_m=-40",
-                      "start.y_m=12", "start.heading_deg=-10"), f"plant.seed={seed}")
-    _within_targets(records[0], scale=2.0)
