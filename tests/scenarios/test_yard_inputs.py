@@ -155,3 +155,30 @@ def test_paper_yard_builds_six_parked_trailers_and_a_boundary() -> None:
     task = plan_task(scenario)
     assert task.yard is not None and task.slot is not None and task.vehicle is not None
     assert task.straighten_hitch_deg == scenario.tracker.straighten_hitch_deg
+
+
+def _centre_x(yard, name: str) -> float:
+    return float(next(ob for ob in yard.obstacles if ob.name == name).polygon[:, 0].mean())
+
+
+def test_stalls_without_a_width_are_as_wide_as_the_slot() -> None:
+    # dock-alley gives no yard.stalls.width_m: varying slot.width_m moves every neighbour
+    for width in (3.6, 3.95, 4.3):
+        scenario = load("dock-alley", [f"slot.width_m={width}"])
+        assert scenario.yard is not None and scenario.yard.stalls is not None
+        assert scenario.yard.stalls.width_m is None
+        yard = build_yard(scenario)
+        assert yard is not None
+        for k in (1, 2, 3):
+            # stall k lies on the slot's left looking out of it (the slot faces +y: -x)
+            assert abs(_centre_x(yard, f"stall+{k}") + k * width) < 1e-9
+            assert abs(_centre_x(yard, f"stall-{k}") - k * width) < 1e-9
+    # an explicit width still wins
+    yard = build_yard(load("dock-alley", ["slot.width_m=3.6", "yard.stalls.width_m=4.0"]))
+    assert yard is not None and abs(_centre_x(yard, "stall-1") - 4.0) < 1e-9
+
+
+def test_a_slot_too_narrow_for_its_default_stalls_names_the_slot(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    err = _exit_2(capsys, ["check", "dock-alley", "--set", "slot.width_m=3.1"])
+    assert "slot.width_m" in err and "(the stall width)" in err and ">= 3.15 m" in err
