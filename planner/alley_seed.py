@@ -162,6 +162,8 @@ def yard_pieces(task: PlanTask, offset: np.ndarray) -> tuple[list[Piece], np.nda
         b = np.asarray(task.yard.boundary, dtype=float) - offset
         for i in range(b.shape[0]):
             e = b[(i + 1) % b.shape[0]] - b[i]
+            if float(np.hypot(*e)) == 0.0:  # a repeated vertex: its neighbours' edges hold it
+                continue
             nrm = np.array([e[1], -e[0]]) / float(np.hypot(*e))  # outward (CCW polygon)
             if np.all((b - b[i]) @ nrm <= 1e-9 * (1.0 + float(np.abs(b).max()))):
                 planes.append([nrm[0], nrm[1], float(nrm @ b[i])])

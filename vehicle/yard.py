@@ -308,8 +308,8 @@ def _drivable(slot: Slot, apron_depth_m: float | None, apron_half_width_m: float
     half = slot.width_m / 2
     pieces = [_local_box(slot, (0.0, apron_depth_m), (-apron_half_width_m, apron_half_width_m)),
               _local_box(slot, (-slot.depth_m, 0.0), (-half, half))]
-    pieces += [_local_box(slot, (-slot.depth_m, 0.0), (k * width - width / 2,
-                                                       k * width + width / 2))
+    # (k ± 0.5)·width: neighbours share an edge bit for bit, or the union keeps slits between
+    pieces += [_local_box(slot, (-slot.depth_m, 0.0), ((k - 0.5) * width, (k + 0.5) * width))
                for k in stalls]
     local = _single_ring("apron_depth_m", shapely.union_all(pieces))
     return _to_world(slot, local)

@@ -180,3 +180,17 @@ def test_a_turned_slot_lays_its_stalls_out_in_its_own_frame():
     area = Polygon(yard.boundary)
     assert len(yard.boundary) == 8 and area.is_valid
     assert area.area == pytest.approx(30 * 80 + 16 * 4 * 4.0)
+
+
+@pytest.mark.parametrize("width", [3.6, 3.7, 3.8, 3.9, 3.95, 4.0, 4.1, 4.2, 4.3])
+def test_a_row_of_stalls_is_one_pocket_without_slits(width: float) -> None:
+    """Adjacent stalls share their edge exactly: the drivable area is the apron plus one
+    pocket for the row (8 corners), not pockets with zero-width walls between them."""
+    slot = Slot(0.0, 0.0, 90.0, width, 16.0)
+    yard = dock_yard(slot, clearance_m=0.3, apron_depth_m=36.0, apron_half_width_m=60.0,
+                     left=3, right=3,
+                     occupied=(-3, -2, -1, 1, 2, 3), parked="rig")
+    assert yard.boundary is not None
+    edges = np.hypot(*(np.roll(yard.boundary, -1, axis=0) - yard.boundary).T)
+    assert yard.boundary.shape[0] == 8 and edges.min() > 1.0
+    assert Polygon(yard.boundary).area == pytest.approx(36.0 * 120.0 + 7 * width * 16.0)
