@@ -51,9 +51,11 @@ class TrackMetrics:
     forward_rms_cross_track_m: float
     """Forward leg: RMS of that distance over the control steps."""
     forward_end_position_error_m: float
-    """Distance of the tractor rear axle from the path's end point when the forward leg ended."""
+    """Distance of the tractor rear axle from the path's end point when the forward leg ended
+    (with legs: from the last forward leg's end, when it ended)."""
     forward_end_heading_error_deg: float
-    """Tractor heading − path end heading when the forward leg ended."""
+    """Tractor heading − path end heading when the forward leg ended (with legs: the last
+    forward leg's)."""
     straighten_end_hitch_deg: float
     """Hitch angle when straightening ended (at rest, before reversing)."""
     reverse_max_lateral_m: float
@@ -127,6 +129,17 @@ def _forward_cross_track(points: np.ndarray, reference: Reference) -> np.ndarray
     return np.min([point_to_polyline_distance(points, xy) for xy in paths], axis=0)
 
 
+def _forward_goal(reference: Reference) -> dict[str, float]:
+    """The pose the forward phase's end is judged against: the path's end, with legs the
+    last forward leg's (the last forward phase is the one ``phase_end`` keeps)."""
+    forward = [leg for leg in reference.legs if leg.direction == "forward"]
+    if not forward:
+        return reference.goal
+    leg = forward[-1]
+    return {"x": float(leg.x[-1]), "y": float(leg.y[-1]),
+            "heading": float(leg.tractor_heading[-1])}
+
+
 def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phases: np.ndarray,
                     solve_times: np.ndarray, fallbacks: np.ndarray, reference: Reference,
                     phase_end: dict[str, int], envelope: BaseGeometry | None,
@@ -155,7 +168,7 @@ def compute_metrics(t: np.ndarray, states: np.ndarray, inputs: np.ndarray, phase
     fwd = np.flatnonzero(phases == "forward")
     fwd_states = states[np.append(fwd, fwd[-1] + 1)] if fwd.size else states[:0]
     cross = _forward_cross_track(fwd_states[:, :2], reference)
-    goal = reference.goal
+    goal = _forward_goal(reference)
     if "forward" in phase_end:
         xf = states[phase_end["forward"]]
         end_pos = math.hypot(xf[0] - goal["x"], xf[1] - goal["y"])

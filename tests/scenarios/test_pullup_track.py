@@ -30,6 +30,9 @@ def test_track_dock_alley_pullup_parks_through_both_cusps(
     assert abs(tracking["final_heading_error_deg"]) <= 0.3
     assert tracking["min_clearance_m"] >= 0.15
     assert tracking["max_hitch_deg"] < 60.0
+    # the forward leg (the second) ends where it was planned to: judged against that leg
+    assert tracking["forward_end_position_error_m"] <= 0.05
+    assert abs(tracking["forward_end_heading_error_deg"]) <= 0.5
     with (tmp_path / "trajectory.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     legs = [int(r["leg"]) for r in rows]
