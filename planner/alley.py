@@ -86,8 +86,9 @@ PRUNE_M = 6.0
 MARGIN_M = 0.05
 """First margin over the clearance that the OCP keeps (m)."""
 PER_LEG_PIECES = True
-"""Each leg's OCP constrains the pieces near that leg's seed (False: every leg the union):
-the separating lines are most of the KKT system IPOPT factorises each iteration."""
+"""With one cusp each leg's OCP constrains the pieces near that leg's seed (False: every leg
+the union, as with more cusps): the separating lines are most of the KKT system IPOPT
+factorises each iteration."""
 COARSE_INTERVALS = 8
 """Intervals per leg of the first, loose solve whose solution seeds the planner's OCP (0: none)."""
 _IPOPT_OPTIONS: dict[str, Any] = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-3,
@@ -318,7 +319,9 @@ def _solve_seed(su: _Setup, sd: Seed, directions: tuple[float, ...], tried: _Tri
     near a piece its seed was far from has gone through it unconstrained, and its answer is
     no warm start: the seed is solved again with every leg's pieces on every leg.
     """
-    union = union or not PER_LEG_PIECES
+    # a pull-up's legs go far from their seeds (a few metres of back-and-forth become a leg
+    # across the apron), so with more than one cusp every leg carries every leg's pieces
+    union = union or not PER_LEG_PIECES or len(directions) > 2
     seed0 = sd
     corners = _seed_corners(su, sd.nodes, directions)
     rd = _pruned(su, corners, union)
