@@ -97,10 +97,11 @@ _IPOPT_OPTIONS: dict[str, Any] = {"ipopt.mu_strategy": "monotone", "ipopt.mu_ini
 barrier and iterates allowed close to their bounds take fewer iterations than the adaptive
 barrier from the default interior push (``benchmarks/bench_alley.py`` measures it)."""
 _COARSE_OPTIONS = {**_IPOPT_OPTIONS, "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-2}
-_COARSE_MAX_ITER = 300
-"""Iteration limit of the coarse solve: room for IPOPT's restoration phase to find an
-infeasible coarse problem infeasible, which skips the fine OCP (whose iterations cost several
-times more) for that seed (``benchmarks/bench_alley.py --failing`` measures it)."""
+_COARSE_MAX_ITER = 150
+"""Iteration limit of the coarse solve. A coarse problem IPOPT finds infeasible skips the
+fine OCP for that seed, but the coarse grid is no relaxation of the fine one: with room for
+the restoration phase to conclude (300 iterations), a 4-leg probe that the fine OCP solves
+from the seed was given up; a coarse solve stopped here hands the seed to the fine OCP."""
 _MAX_INTERVALS = 2 * ALLEY_INTERVALS
 _ROUNDS = 4
 _HITCH_STEP_RAD = math.radians(0.5)
