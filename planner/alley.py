@@ -63,8 +63,9 @@ from planner.alley_cert import (
     certify_solution,
     stop_axle,
 )
+from planner.alley_fewer import grouped_seed, kept_legs
 from planner.alley_necessary import necessary_failure
-from planner.alley_ocp import MIN_LEG_M, AlleyOcp, AlleySolution, leg_directions, node_states
+from planner.alley_ocp import AlleyOcp, AlleySolution, leg_directions, node_states
 from planner.alley_seed import SEED_SHAPES, Seed, init_lines, seed, yard_pieces
 from planner.pieces import Piece, body_corners, bucket, near, padded
 from planner.result import PlanResult, PlanStatus
@@ -106,8 +107,6 @@ _MAX_INTERVALS = 2 * ALLEY_INTERVALS
 _ROUNDS = 4
 _HITCH_STEP_RAD = math.radians(0.5)
 _INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
-_IDLE_LEG_M = MIN_LEG_M + 1e-3
-"""A leg this short sits on the OCP's minimum-length bound: it only moves because a cusp must."""
 _Z_MARGIN = 2e-4
 _U_MARGIN = 1e-3
 
@@ -382,61 +381,6 @@ def _try_legs(su: _Setup, legs: int) -> _Tried:
     return tried
 
 
-def kept_legs(lengths: tuple[float, ...]) -> list[list[int]]:
-    """The manoeuvre without its legs on the OCP's minimum length, as groups of the legs
-    driven as one.
-
-    Such a leg may be there only because the number of legs is fixed, or it may turn the
-    truck on the spot (a short back-and-forth with other steering), which fewer legs cannot:
-    the planner re-solves without it and keeps the fewer legs only when they certify. A first
-    such leg is dropped, an interior one too, and the legs before and after it (one direction)
-    become one leg. What remains still alternates and ends reversing, so it is the manoeuvre
-    :func:`planner.alley_ocp.leg_directions` gives for that many legs.
-    """
-    groups = [[i] for i in range(len(lengths))]
-
-    def idle(g: list[int]) -> bool:
-        return len(g) == 1 and lengths[g[0]] <= _IDLE_LEG_M
-
-    while len(groups) > 2:
-        j = next((j for j in range(len(groups) - 1) if idle(groups[j])), None)
-        if j is None:
-            break
-        groups = (groups[1:] if j == 0 else
-                  [*groups[:j - 1], groups[j - 1] + groups[j + 1], *groups[j + 2:]])
-    return groups
-
-
-def _on_branch(nodes: np.ndarray, phi: float) -> np.ndarray:
-    """``nodes`` with φ shifted by whole turns to start nearest ``phi``."""
-    out = nodes.copy()
-    out[:, 2] += 2 * math.pi * round((phi - nodes[0, 2]) / (2 * math.pi))
-    return out
-
-
-def _joined(sol: AlleySolution, legs: list[int], n: int) -> tuple[np.ndarray, np.ndarray, float]:
-    """``sol``'s ``legs`` (one direction) driven one after another as one leg of ``n``
-    intervals: nodes linear in s, inputs piecewise constant; and its length."""
-    ends, starts, inputs = [], [], []
-    nodes: list[np.ndarray] = []
-    s0 = 0.0
-    for i in legs:
-        u, length = sol.inputs[i], sol.lengths[i]
-        grid = s0 + np.linspace(0.0, length, u.size + 1)
-        starts.append(grid)
-        ends.append(grid[1:])
-        # φ flipped by ±π at each cusp left out: back onto the branch driven so far
-        nodes.append(_on_branch(sol.nodes[i], nodes[-1][-1, 2]) if nodes else sol.nodes[i])
-        inputs.append(u)
-        s0 += length
-    src, x = np.concatenate(starts), np.vstack(nodes)
-    dst = np.linspace(0.0, s0, n + 1)
-    node = np.column_stack([np.interp(dst, src, x[:, j]) for j in range(x.shape[1])])
-    at = np.minimum(np.searchsorted(np.concatenate(ends), dst[:-1], side="right"),
-                    sum(u.size for u in inputs) - 1)
-    return node, np.concatenate(inputs)[at], s0
-
-
 def _fewer_legs(su: _Setup, tried: _Tried) -> _Tried | None:
     """``tried``'s certified manoeuvre re-solved without its idle legs (:func:`kept_legs`),
     warm from what remains; None when it has none or that does not certify. Fewest legs
@@ -446,16 +390,9 @@ def _fewer_legs(su: _Setup, tried: _Tried) -> _Tried | None:
     groups = kept_legs(sol.lengths)
     if len(groups) == len(sol.lengths):
         return None
-    nodes: list[np.ndarray] = []
-    inputs, lengths = [], []
-    for g in groups:
-        x, u, length = _joined(sol, g, ALLEY_INTERVALS)
-        nodes.append(_on_branch(x, nodes[-1][-1, 2] + math.pi) if nodes else x)  # the cusp link
-        inputs.append(u)
-        lengths.append(length)
-    sd = Seed(nodes, inputs, np.array(lengths))
     fewer = _Tried(len(groups))
-    _solve_seed(su, sd, leg_directions(len(groups)), fewer)
+    _solve_seed(su, grouped_seed(sol, groups, ALLEY_INTERVALS), leg_directions(len(groups)),
+                fewer)
     return fewer if fewer.certified else None
 
 

@@ -1,5 +1,5 @@
 """A manoeuvre with legs on the minimum leg length is re-solved without them, and the fewer
-legs win when they certify (planner.alley.kept_legs, fewest legs first)."""
+legs win when they certify (planner.alley_fewer.kept_legs, fewest legs first)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import math
 
 import pytest
 
-from planner.alley import kept_legs
+from planner.alley_fewer import kept_legs
 from planner.alley_ocp import MIN_LEG_M
 from planner.plan import plan
 from planner.settings import PlanSettings, PlanTask
