@@ -144,6 +144,11 @@ class _Tried:
     def certified(self) -> bool:
         return self.best is not None and not self.best[0].failed
 
+    @property
+    def infeasible(self) -> bool:
+        """IPOPT's last verdict was infeasible (a local solver's, not a proof)."""
+        return self.last is not None and self.last.return_status in _INFEASIBLE
+
 
 @dataclass
 class _Round:
@@ -473,23 +478,21 @@ def _why(tried: _Tried, task: PlanTask) -> str:
 def _failed(task: PlanTask, settings: PlanSettings, tries: list[_Tried], iterations: int,
             t0: float) -> PlanResult:
     """Nothing certified with up to max_legs legs: the status and every attempt's reason."""
-    why = "; ".join(_why(tr, task) for tr in tries)
+    head = f"No certified alley dock with up to {settings.max_legs} legs ("
+    head += "; ".join(_why(tr, task) for tr in tries) + ")"
     solved = [tr for tr in tries if tr.best is not None]
-    every_infeasible = all(tr.last is not None and tr.last.return_status in _INFEASIBLE
-                           for tr in tries)
-    text = f"No certified alley dock with up to {settings.max_legs} legs ({why})" + (
-        "." if solved else
-        "; IPOPT finds every attempt locally infeasible: the apron is likely too shallow for "
-        "this start (a local solver's verdict, not a proof)." if every_infeasible else
-        "; no attempt converged (this does not show that none exists).")
     if solved:  # the fewest legs that solved, certified short
         out, sol = solved[0].best  # type: ignore[misc]
-        return _result(task, settings, out, sol, "infeasible", text, iterations, t0)
-    infeasible = any(tr.last is not None and tr.last.return_status in _INFEASIBLE
-                     for tr in tries)
+        return _result(task, settings, out, sol, "infeasible", head + ".", iterations, t0)
+    if all(tr.infeasible for tr in tries):
+        text = head + ("; IPOPT finds every attempt locally infeasible: the apron is likely too "
+                       "shallow for this start (a local solver's verdict, not a proof).")
+    else:
+        text = head + "; no attempt converged (this does not show that none exists)."
     res = _invalid(task, settings, text, t0)
     last = tries[-1].last
-    return replace(res, status="infeasible" if infeasible else "solver_failed",
+    return replace(res, status="infeasible" if any(tr.infeasible for tr in tries)
+                   else "solver_failed",
                    return_status=last.return_status if last is not None else "not_solved",
                    iterations=iterations)
 
