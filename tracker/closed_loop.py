@@ -17,6 +17,7 @@ there exceeds ``settle_hitch_deg`` the truck settles it with a short shuffle
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -254,7 +255,7 @@ def run(reference: Reference, controller: Controller, plant: PlantLike,
             break
     if not status and reference.legs and stages[-1][0] == "reverse" and s.settle_hitch_deg > 0:
         lengths = reference.lengths if estimator is None else tuple(estimator.lengths)
-        for u in _settle_hitch(rec, x_meas, lengths, reference, s, dt,
+        for u in _settle_hitch(rec, lengths, reference, s, dt,
                                lambda: apply(np.zeros(2), "reverse", None, "hold")):
             apply(u, SETTLE, None, "open-loop")
     states = np.array(rec.state)
@@ -313,8 +314,8 @@ def _stage_reference(reference: Reference, name: str, leg_index: int, x_meas: np
     return RetargetedLeg(leg, lambda: estimator.lengths)
 
 
-def _settle_hitch(rec: _Recorder, x_meas: np.ndarray, lengths: Any, reference: Reference,
-                  s: TrackerSettings, dt: float, hold: Any) -> list[np.ndarray]:
+def _settle_hitch(rec: _Recorder, lengths: Sequence[float], reference: Reference,
+                  s: TrackerSettings, dt: float, hold: Callable[[], None]) -> list[np.ndarray]:
     """The shuffle that settles the hitch in the stall, or nothing when it is settled.
 
     The truck first stands still for a few steps (``hold``); the hitch it judges is the mean
