@@ -25,8 +25,9 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy $(PACKAGES)
 
+# one worker per core; whole files per worker, so a module's planned fixtures are built once
 pytest: $(STAMP)
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --dist loadfile
 
 notebooks: $(STAMP)
 	CI=$${CI:-1} $(BIN)/python notebooks/run_notebooks.py
