@@ -2,8 +2,9 @@
 
 Exit codes: 0 success, 1 a solve or run failed, 2 bad input. Each subcommand is a module of
 :mod:`scenarios.commands` with ``add_arguments(parser)`` and ``run(args) -> int``; this module
-only registers them. A command's module is imported when the parser is built, its heavy
-dependencies (solvers, matplotlib, plotly) only when it runs.
+only registers them. Only the module of the command being run is imported (``--help`` and a
+mistyped command import them all, to describe every one); its heavy dependencies (solvers,
+matplotlib, plotly) only when it runs.
 """
 
 from __future__ import annotations
@@ -54,19 +55,31 @@ def _description() -> str:
     return text[:1].upper() + text[1:]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser with every subcommand of :data:`COMMANDS` registered."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every subcommand of :data:`COMMANDS` registered.
+
+    ``only``: the one subcommand whose arguments are added (its module alone is imported);
+    the others are listed with their help but take no arguments. None: all of them.
+    """
     parser = _Parser(prog="semipark", description=_description(),
                      epilog="Exit codes: 0 success, 1 a solve or run failed, 2 bad input. "
                             "'semipark COMMAND --help' describes a command.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, module_name, help_text in COMMANDS:
-        module = importlib.import_module(f"scenarios.commands.{module_name}")
         p = sub.add_parser(name, help=help_text, description=help_text[:1].upper() + help_text[1:]
                            + ".")
-        module.add_arguments(p)
-        p.set_defaults(func=module.run)
+        if only is None or name == only:
+            module = importlib.import_module(f"scenarios.commands.{module_name}")
+            module.add_arguments(p)
+            p.set_defaults(func=module.run)
     return parser
+
+
+def _command(argv: Sequence[str] | None) -> str | None:
+    """The subcommand named first on the command line, when it is one of :data:`COMMANDS`."""
+    words = list(sys.argv[1:] if argv is None else argv)
+    names = {name for name, _, _ in COMMANDS}
+    return words[0] if words and words[0] in names else None
 
 
 def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
@@ -88,7 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(_command(argv)).parse_args(argv)
         return int(args.func(args))
     except (InputError, CompilerNotFoundError, CompileError) as exc:  # the C ones: 'rti-c'
         print(f"semipark: error: {exc}", file=sys.stderr)

@@ -7,9 +7,11 @@ so the generated scenario sections read them from the source to carry them as de
 from __future__ import annotations
 
 import ast
+import functools
 import inspect
 import itertools
 import textwrap
+from pathlib import Path
 
 
 def attribute_docstrings(cls: type) -> dict[str, str]:
@@ -26,14 +28,43 @@ def attribute_docstrings(cls: type) -> dict[str, str]:
     return docs
 
 
-def _own_docstrings(klass: type) -> dict[str, str]:
+@functools.cache
+def _module_tree(path: str) -> ast.Module:
+    """The parsed source file (each file once: parsing is most of reading the docstrings)."""
+    return ast.parse(Path(path).read_text(encoding="utf-8"))
+
+
+def _class_node(klass: type) -> ast.ClassDef | None:
+    """The class statement of ``klass`` in its module's source (by its qualified name)."""
+    try:
+        path = inspect.getsourcefile(klass)
+    except TypeError:
+        return None
+    if path is None or not Path(path).is_file() or "<locals>" in klass.__qualname__:
+        return _class_node_by_inspect(klass)
+    body: list[ast.stmt] = _module_tree(path).body
+    node: ast.ClassDef | None = None
+    for name in klass.__qualname__.split("."):
+        node = next((n for n in body if isinstance(n, ast.ClassDef) and n.name == name), None)
+        if node is None:
+            return None
+        body = node.body
+    return node
+
+
+def _class_node_by_inspect(klass: type) -> ast.ClassDef | None:
+    """The class statement as :func:`inspect.getsource` finds it (a class in a function)."""
     try:
         source = inspect.getsource(klass)
     except (OSError, TypeError):
-        return {}
-    tree = ast.parse(textwrap.dedent(source))
-    definition = tree.body[0]
-    if not isinstance(definition, ast.ClassDef):
+        return None
+    definition = ast.parse(textwrap.dedent(source)).body[0]
+    return definition if isinstance(definition, ast.ClassDef) else None
+
+
+def _own_docstrings(klass: type) -> dict[str, str]:
+    definition = _class_node(klass)
+    if definition is None:
         return {}
     docs: dict[str, str] = {}
     body = definition.body
