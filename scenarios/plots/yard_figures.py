@@ -18,6 +18,7 @@ from shapely.geometry import Polygon
 from scenarios.spec.schema import Scenario
 from scenarios.spec.yard_build import obstacle_kinds, yard_slot
 from scenarios.spec.yard_spec import stall_width_m
+from vehicle.distance import yard_signed_distances
 from vehicle.geometry import tractor_polygon, trailer_polygon
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Slot, Yard
@@ -57,23 +58,36 @@ def _targets(yard: Yard) -> list[tuple[str, object]]:
     return targets
 
 
+_CANDIDATE_BAND_M = 1e-6
+"""Samples this close to the least exact distance are measured again with shapely (the two
+agree to rounding, so every sample shapely finds least is among them)."""
+
+
 def least_clearance(states: np.ndarray, params: VehicleParams,
                     yard: Yard | None) -> LeastClearance | None:
-    """The sample, body and obstacle of least distance (None for an empty yard)."""
+    """The sample, body and obstacle of least distance (None for an empty yard).
+
+    The exact distances of every sample (:func:`vehicle.distance.yard_signed_distances`,
+    vectorised) pick the candidates; the nearest points come from shapely at those alone.
+    """
     rows = np.asarray(states, dtype=float).reshape(-1, 5)
     if yard is None or yard.is_empty or rows.shape[0] == 0:
         return None
+    exact = np.maximum(yard_signed_distances(rows, params, yard), 0.0)
     best: LeastClearance | None = None
-    for body, outline in (("tractor", tractor_polygon), ("trailer", trailer_polygon)):
-        polys = np.array([outline(r, params) for r in rows], dtype=object)
-        for name, target in _targets(yard):
+    for b, (body, outline) in enumerate((("tractor", tractor_polygon),
+                                         ("trailer", trailer_polygon))):
+        for o, (name, target) in enumerate(_targets(yard)):
+            near = np.flatnonzero(exact[b, o] <= exact[b, o].min() + _CANDIDATE_BAND_M)
+            polys = np.array([outline(rows[k], params) for k in near], dtype=object)
             dist = shapely.distance(polys, target)
             if name == BOUNDARY:  # a body leaving the area touches (or crosses) the ring
                 dist = np.where(shapely.within(polys, Polygon(yard.boundary)), dist, 0.0)
-            i = int(np.argmin(dist))
-            if best is None or dist[i] < best.distance_m:
-                pa, pb = ops.nearest_points(polys[i], target)
-                best = LeastClearance(float(dist[i]), name, body, i, (pa.x, pa.y), (pb.x, pb.y))
+            j = int(np.argmin(dist))
+            if best is None or dist[j] < best.distance_m:
+                pa, pb = ops.nearest_points(polys[j], target)
+                best = LeastClearance(float(dist[j]), name, body, int(near[j]), (pa.x, pa.y),
+                                      (pb.x, pb.y))
     return best
 
 
