@@ -13,6 +13,11 @@ system of the child); the ratios to ``held`` and the warm/uncached ratio are pri
 run's plan summary (JSON, without its timing) must equal the uncached run's: the cache
 changes no result.
 
+The children write and read their bytecode in a cache of their own (``PYTHONPYCACHEPREFIX``
+in the temporary directory, filled by one run before the rounds, whatever
+``PYTHONDONTWRITEBYTECODE`` says here): an installed package has its ``.pyc`` files, and
+compiling every module from source would be counted otherwise.
+
     python benchmarks/bench_cold.py [--scenario dock-alley] [--repeat 3] [--json PATH]
 """
 
@@ -79,7 +84,11 @@ def main() -> None:
         k: {"wall": [], "cpu": []} for k in ("empty", "warm", "uncached", "held")}
     summaries: dict[str, list[dict[str, Any]]] = {k: [] for k in times}
     with tempfile.TemporaryDirectory() as tmp:
-        base = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+        base = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        base.update(PYTHONPATH=str(Path(__file__).resolve().parent.parent),
+                    PYTHONPYCACHEPREFIX=str(Path(tmp) / "pycache"))
+        _cli(args.scenario, {**base, "SEMIPARK_CACHE_DIR": str(Path(tmp) / "warmup")},
+             Path(tmp) / "warmup-out")  # fills the bytecode cache
         for r in range(args.repeat):
             cache = Path(tmp) / f"cache{r}"
             runs = (("empty", {"SEMIPARK_CACHE_DIR": str(cache)}),

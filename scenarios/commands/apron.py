@@ -3,7 +3,10 @@
 The yard designer's question. Each probe sets ``yard.apron_depth_m`` and plans the alley dock
 (certified: radius, sharpness, hitch and clearance along the whole motion, by the planner);
 the depth is bisected to :data:`TOLERANCE_M` between the shallowest apron the start pose fits
-in (or ``--low-m``) and ``--limit-m``, assuming a deeper apron never hurts. Beside it: the
+in (or ``--low-m``) and ``--limit-m``. The probes share one held :class:`planner.Planner`,
+which certifies the manoeuvres it certified before on each new depth first: a plan for a
+shallower apron is a plan for a deeper one, and often for a slightly shallower one too, so
+such a probe costs a certificate instead of a plan and the bisection is monotone. Beside it: the
 depth the paper manoeuvre needs (its certified plan at the limit depth, how far any body
 reaches in front of the entrance line, plus the clearance) and the rule of thumb
 2 × overall rig length + 2 m.
@@ -20,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from planner import PlanResult, plan
+from planner import Planner, PlanResult, plan, planner_for
 from planner.settings import Manoeuvre, PlanSettings, PlanTask
 from scenarios.commands.arguments import add_output_arguments, add_scenario_arguments
 from scenarios.io.outputs import check_writable_file, prepare_out_dir, write_json
@@ -34,7 +37,7 @@ from vehicle.geometry import tractor_corners, trailer_corners
 from vehicle.params import VehicleParams
 
 __all__ = ["TOLERANCE_M", "Probe", "add_arguments", "bisect_depth", "paper_depth_m",
-           "rig_length_m", "run"]
+           "probe_depth", "rig_length_m", "run"]
 
 TOLERANCE_M = 0.25
 """Bisection stops when the bracket is at most this wide [m]."""
@@ -108,15 +111,21 @@ def _with_depth(source: str, overrides: tuple[str, ...], depth: float) -> Scenar
     return load(source, (*overrides, f"yard.apron_depth_m={depth:.6f}"))
 
 
-def _probe(source: str, overrides: tuple[str, ...], depth: float, manoeuvre: Manoeuvre) -> Probe:
+def probe_depth(source: str, overrides: tuple[str, ...], depth: float, manoeuvre: Manoeuvre,
+           held: dict[str, Planner] | None = None) -> Probe:
     """Plan ``manoeuvre`` with the apron at ``depth``; an apron the start does not fit in is a
-    failed probe (status ``start_blocked``), not an input error."""
+    failed probe (status ``start_blocked``), not an input error. ``held``: the Planner kept
+    across the probes (made on the first), which reuses what it certified; None: one-shot."""
     try:
         scenario = _with_depth(source, overrides, depth)
     except InputError as exc:
         return Probe(depth, "start_blocked", None, 0, reason=str(exc))
     task, settings = _task(scenario, manoeuvre)
-    result = plan(task, settings)
+    if held is None:
+        result = plan(task, settings)
+    else:
+        planner = held.setdefault("planner", Planner(settings, planner_for(settings).solvers))
+        result = planner.plan(task)
     length = float(sum(leg.length_m for leg in result.legs)) if result.legs else None
     return Probe(depth, result.status, length if result.success else None,
                  len(result.legs) if result.success else 0, result, scenario, result.reason)
@@ -167,7 +176,7 @@ def paper_depth_m(source: str, overrides: tuple[str, ...], limit: float) -> tupl
     goal in the scenario the forward leg ends on the slot line one R_min beyond the start's
     station."""
     margin = max(load(source, overrides).tracker.stop_margin_m, PAPER_STOP_MARGIN_M)
-    pr = _probe(source, (*overrides, f"tracker.stop_margin_m={margin}"),
+    pr = probe_depth(source, (*overrides, f"tracker.stop_margin_m={margin}"),
                 max(limit, PAPER_PROBE_DEPTH_M), "paper")
     if not pr.ok or pr.result is None or pr.scenario is None or not pr.result.legs:
         return None, pr
@@ -215,12 +224,15 @@ def run(args: argparse.Namespace) -> int:
     low = min(low, limit - TOLERANCE_M)
 
     progress = Progress(args.progress)
+    held: dict[str, Planner] = {}
 
     def probe(depth: float) -> Probe:
         progress.step(f"apron: planning the alley dock at {depth:.3f} m")
-        pr = _probe(source, overrides, depth, "alley-dock")
+        pr = probe_depth(source, overrides, depth, "alley-dock", held)
         length = "-" if pr.length_m is None else f"{pr.length_m:.2f} m"
-        print(f"  apron {depth:7.3f} m: {pr.status:15s} {length:>9s}  legs {pr.legs}")
+        again = (pr.result is not None and pr.result.verdict_details.get("reused") is True)
+        note = "  (a plan certified before, certified again here)" if again else ""
+        print(f"  apron {depth:7.3f} m: {pr.status:15s} {length:>9s}  legs {pr.legs}{note}")
         return pr
 
     print(f"alley dock: bisecting the apron depth in ({low:.2f}, {limit:.2f}] m to "

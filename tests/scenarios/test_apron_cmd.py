@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from scenarios.cli import main
-from scenarios.commands.apron import TOLERANCE_M, Probe, bisect_depth, rig_length_m
+from scenarios.commands.apron import (
+    TOLERANCE_M,
+    Probe,
+    bisect_depth,
+    probe_depth,
+    rig_length_m,
+)
 from vehicle.geometry import tractor_polygon, trailer_polygon
 from vehicle.params import VehicleParams
 
@@ -87,3 +93,19 @@ def test_apron_dock_alley_near_the_minimum(tmp_path: Path) -> None:
     assert data["rule_of_thumb_m"] == pytest.approx(2 * data["rig_length_m"] + 2.0)
     assert math.isclose(data["rig_length_m"], rig_length_m(VehicleParams()))
     assert (tmp_path / "plan_path.png").stat().st_size > 1000
+
+
+def test_probes_share_a_planner_that_certifies_its_plans_again() -> None:
+    # a plan certified at 21 m is certified again at 40 m (more room) without planning
+    held: dict = {}
+    shallow = probe_depth("dock-alley", (), 21.0, "alley-dock", held)
+    assert shallow.ok and shallow.result is not None
+    assert not shallow.result.verdict_details.get("reused")
+    deep = probe_depth("dock-alley", (), 40.0, "alley-dock", held)
+    assert deep.ok and deep.result is not None
+    assert deep.result.verdict_details.get("reused") is True
+    assert deep.result.iterations == 0 and deep.length_m == shallow.length_m
+    # certified in the deeper apron: its wall is farther, so the clearance to it is larger
+    assert deep.result.clearance_by_obstacle_m["boundary"] > (
+        shallow.result.clearance_by_obstacle_m["boundary"])
+    assert deep.result.clearance_m >= 0.3
