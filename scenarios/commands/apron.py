@@ -36,7 +36,7 @@ from scenarios.spec.schema import Scenario
 from vehicle.geometry import tractor_corners, trailer_corners
 from vehicle.params import VehicleParams
 
-__all__ = ["TOLERANCE_M", "Probe", "add_arguments", "bisect_depth", "paper_depth_m",
+__all__ = ["TOLERANCE_M", "HeldPlanner", "Probe", "add_arguments", "bisect_depth", "paper_depth_m",
            "probe_depth", "rig_length_m", "run"]
 
 TOLERANCE_M = 0.25
@@ -111,21 +111,51 @@ def _with_depth(source: str, overrides: tuple[str, ...], depth: float) -> Scenar
     return load(source, (*overrides, f"yard.apron_depth_m={depth:.6f}"))
 
 
+class HeldPlanner:
+    """One :class:`planner.Planner` held across the probes (made on the first), which
+    certifies the plans it certified before on each new task first, and how far each of
+    those plans reaches in front of the entrance line.
+
+    A plan reaching ``r`` m out cannot keep the clearance ``c`` from an apron wall closer
+    than ``r + c`` (its sampled bodies would be too near), so when no plan held fits that
+    way the probe is planned without certifying them first (they stay held for the next).
+    """
+
+    def __init__(self) -> None:
+        self.planner: Planner | None = None
+        self.reaches: list[float] = []
+
+    def plan(self, task: PlanTask, settings: PlanSettings, scenario: Scenario) -> PlanResult:
+        """Plan ``task`` (``scenario``'s, whose apron is the one probed)."""
+        if self.planner is None:
+            self.planner = Planner(settings, planner_for(settings).solvers)
+        assert scenario.yard is not None and scenario.yard.apron_depth_m is not None
+        room = scenario.yard.apron_depth_m - scenario.yard.clearance_m
+        held = self.planner.certified_alleys
+        if any(reach <= room for reach in self.reaches):
+            result = self.planner.plan(task)
+        else:
+            saved = held[:]
+            held.clear()
+            result = self.planner.plan(task)
+            held.extend(saved)
+        if result.success and not result.verdict_details.get("reused") and result.legs:
+            states = leg_states(result, scenario.vehicle.tractor_wheelbase_m)
+            self.reaches.append(_reach_m(scenario, states))
+        return result
+
+
 def probe_depth(source: str, overrides: tuple[str, ...], depth: float, manoeuvre: Manoeuvre,
-           held: dict[str, Planner] | None = None) -> Probe:
+                held: HeldPlanner | None = None) -> Probe:
     """Plan ``manoeuvre`` with the apron at ``depth``; an apron the start does not fit in is a
     failed probe (status ``start_blocked``), not an input error. ``held``: the Planner kept
-    across the probes (made on the first), which reuses what it certified; None: one-shot."""
+    across the probes (:class:`HeldPlanner`); None: one-shot."""
     try:
         scenario = _with_depth(source, overrides, depth)
     except InputError as exc:
         return Probe(depth, "start_blocked", None, 0, reason=str(exc))
     task, settings = _task(scenario, manoeuvre)
-    if held is None:
-        result = plan(task, settings)
-    else:
-        planner = held.setdefault("planner", Planner(settings, planner_for(settings).solvers))
-        result = planner.plan(task)
+    result = plan(task, settings) if held is None else held.plan(task, settings, scenario)
     length = float(sum(leg.length_m for leg in result.legs)) if result.legs else None
     return Probe(depth, result.status, length if result.success else None,
                  len(result.legs) if result.success else 0, result, scenario, result.reason)
@@ -224,7 +254,7 @@ def run(args: argparse.Namespace) -> int:
     low = min(low, limit - TOLERANCE_M)
 
     progress = Progress(args.progress)
-    held: dict[str, Planner] = {}
+    held = HeldPlanner()
 
     def probe(depth: float) -> Probe:
         progress.step(f"apron: planning the alley dock at {depth:.3f} m")

@@ -12,6 +12,7 @@ import pytest
 from scenarios.cli import main
 from scenarios.commands.apron import (
     TOLERANCE_M,
+    HeldPlanner,
     Probe,
     bisect_depth,
     probe_depth,
@@ -97,7 +98,7 @@ def test_apron_dock_alley_near_the_minimum(tmp_path: Path) -> None:
 
 def test_probes_share_a_planner_that_certifies_its_plans_again() -> None:
     # a plan certified at 21 m is certified again at 40 m (more room) without planning
-    held: dict = {}
+    held = HeldPlanner()
     shallow = probe_depth("dock-alley", (), 21.0, "alley-dock", held)
     assert shallow.ok and shallow.result is not None
     assert not shallow.result.verdict_details.get("reused")
