@@ -260,7 +260,8 @@ def run(args: argparse.Namespace) -> int:
         progress.step(f"apron: planning the alley dock at {depth:.3f} m")
         pr = probe_depth(source, overrides, depth, "alley-dock", held)
         length = "-" if pr.length_m is None else f"{pr.length_m:.2f} m"
-        again = (pr.result is not None and pr.result.verdict_details.get("reused") is True)
+        again = (isinstance(pr.result, PlanResult)
+                 and pr.result.verdict_details.get("reused") is True)
         note = "  (a plan certified before, certified again here)" if again else ""
         print(f"  apron {depth:7.3f} m: {pr.status:15s} {length:>9s}  legs {pr.legs}{note}")
         return pr

@@ -294,13 +294,13 @@ def test_apron_prints_a_progress_line_per_probe(
 
     scenario = load("dock-alley")
 
-    def probe(source, overrides, depth, manoeuvre):  # a stand-in: docks from 30 m on
+    def probe(source, overrides, depth, manoeuvre, held=None):  # a stand-in: docks from 30 m
         ok = depth >= 30.0
         return apron_cmd.Probe(depth, "solved" if ok else "infeasible", 80.0 if ok else None,
                                2 if ok else 0, result=object() if ok else None,  # type: ignore
                                scenario=scenario if ok else None, reason="stand-in")
 
-    monkeypatch.setattr(apron_cmd, "_probe", probe)
+    monkeypatch.setattr(apron_cmd, "probe_depth", probe)
     monkeypatch.setattr(apron_cmd, "paper_depth_m", lambda *a: (None, probe("", (), 1.0, "")))
     monkeypatch.setattr(scenarios.plots.plan, "write_plan_figures", lambda *a: [])
     argv = ["apron", "dock-alley", "--limit-m", "40", "--low-m", "20", "--out", str(tmp_path)]
