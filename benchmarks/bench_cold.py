@@ -8,10 +8,10 @@ rounds so that the machine's load affects each alike:
 * ``uncached``: ``SEMIPARK_NO_PLAN_CACHE=1`` (built in the process, as without a cache);
 
 and, in this process, a held :class:`planner.Planner` planning the same task repeatedly
-(``held``, its first plan not counted). Each gets its median wall time and CPU time (user +
-system of the child); the ratios to ``held`` and the warm/uncached ratio are printed. Every
-run's plan summary (JSON, without its timing) must equal the uncached run's: the cache
-changes no result.
+(``held``, its first plan not counted; without reuse, so that each is a plan). Each gets its
+median wall time and CPU time (user + system of the child); the ratios to ``held`` and the
+warm/uncached ratio are printed. Every run's plan summary (JSON, without its timing) must
+equal the uncached run's: the cache changes no result.
 
 The children write and read their bytecode in a cache of their own (``PYTHONPYCACHEPREFIX``
 in the temporary directory, filled by one run before the rounds, whatever
@@ -62,7 +62,9 @@ def _held(scenario: str, repeat: int) -> tuple[list[float], list[float], dict[st
 
     sc = load(scenario)
     task, settings = plan_task(sc), plan_settings(sc)
-    held = Planner(settings)
+    # no reuse: a held Planner would otherwise answer the same task again by certifying its
+    # earlier plan (iterations 0), which is not what a first plan in a process does
+    held = Planner(settings, reuse=False)
     held.plan(task)  # the first plan builds; not counted
     walls, cpus, summary = [], [], {}
     for _ in range(repeat):
