@@ -58,6 +58,7 @@ def _cli(scenario: str, env: dict[str, str], out: Path) -> tuple[float, float, d
 def _held(scenario: str, repeat: int) -> tuple[list[float], list[float], dict[str, Any]]:
     from planner import Planner
     from scenarios import load
+    from scenarios.io import plan_words
     from scenarios.spec.convert import plan_settings, plan_task
 
     sc = load(scenario)
@@ -72,7 +73,7 @@ def _held(scenario: str, repeat: int) -> tuple[list[float], list[float], dict[st
         result = held.plan(task)
         walls.append(time.perf_counter() - t)
         cpus.append(time.process_time() - c)
-        summary = result.to_json_dict()
+        summary = plan_words.plan_json(result, *plan_words.limits(sc))  # as the CLI writes
     return walls, cpus, summary
 
 
