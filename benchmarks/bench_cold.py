@@ -8,10 +8,15 @@ rounds so that the machine's load affects each alike:
 * ``uncached``: ``SEMIPARK_NO_PLAN_CACHE=1`` (built in the process, as without a cache);
 
 and, in this process, a held :class:`planner.Planner` planning the same task repeatedly
-(``held``, its first plan not counted). Each gets its median wall time and CPU time (user +
-system of the child); the ratios to ``held`` and the warm/uncached ratio are printed. Every
-run's plan summary (JSON, without its timing) must equal the uncached run's: the cache
-changes no result.
+(``held``, its first plan not counted; without reuse, so that each is a plan). Each gets its
+median wall time and CPU time (user + system of the child); the ratios to ``held`` and the
+warm/uncached ratio are printed. Every run's plan summary (JSON, without its timing) must
+equal the uncached run's: the cache changes no result.
+
+The children write and read their bytecode in a cache of their own (``PYTHONPYCACHEPREFIX``
+in the temporary directory, filled by one run before the rounds, whatever
+``PYTHONDONTWRITEBYTECODE`` says here): an installed package has its ``.pyc`` files, and
+compiling every module from source would be counted otherwise.
 
     python benchmarks/bench_cold.py [--scenario dock-alley] [--repeat 3] [--json PATH]
 """
@@ -53,11 +58,14 @@ def _cli(scenario: str, env: dict[str, str], out: Path) -> tuple[float, float, d
 def _held(scenario: str, repeat: int) -> tuple[list[float], list[float], dict[str, Any]]:
     from planner import Planner
     from scenarios import load
+    from scenarios.io import plan_words
     from scenarios.spec.convert import plan_settings, plan_task
 
     sc = load(scenario)
     task, settings = plan_task(sc), plan_settings(sc)
-    held = Planner(settings)
+    # no reuse: a held Planner would otherwise answer the same task again by certifying its
+    # earlier plan (iterations 0), which is not what a first plan in a process does
+    held = Planner(settings, reuse=False)
     held.plan(task)  # the first plan builds; not counted
     walls, cpus, summary = [], [], {}
     for _ in range(repeat):
@@ -65,7 +73,7 @@ def _held(scenario: str, repeat: int) -> tuple[list[float], list[float], dict[st
         result = held.plan(task)
         walls.append(time.perf_counter() - t)
         cpus.append(time.process_time() - c)
-        summary = result.to_json_dict()
+        summary = plan_words.plan_json(result, *plan_words.limits(sc))  # as the CLI writes
     return walls, cpus, summary
 
 
@@ -79,7 +87,11 @@ def main() -> None:
         k: {"wall": [], "cpu": []} for k in ("empty", "warm", "uncached", "held")}
     summaries: dict[str, list[dict[str, Any]]] = {k: [] for k in times}
     with tempfile.TemporaryDirectory() as tmp:
-        base = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+        base = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        base.update(PYTHONPATH=str(Path(__file__).resolve().parent.parent),
+                    PYTHONPYCACHEPREFIX=str(Path(tmp) / "pycache"))
+        _cli(args.scenario, {**base, "SEMIPARK_CACHE_DIR": str(Path(tmp) / "warmup")},
+             Path(tmp) / "warmup-out")  # fills the bytecode cache
         for r in range(args.repeat):
             cache = Path(tmp) / f"cache{r}"
             runs = (("empty", {"SEMIPARK_CACHE_DIR": str(cache)}),
