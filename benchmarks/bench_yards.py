@@ -28,7 +28,7 @@ the yard's clearance minus the tracking allowance.
 Times are wall times on a machine that may be shared: read them as loaded (the CPU time of
 each plan is recorded beside it).
 
-    python benchmarks/bench_yards.py [--yards N] [--seed S] [--track K] [--workers W]
+    python benchmarks/bench_yards.py [--yards N] [--seed S] [--track K] [--base-only] [--workers W]
         [--timeout S] [--moved-every M] [--out DIR] [--json PATH] [--summarise]
         [--compare DIR]
 
@@ -277,12 +277,15 @@ class _Pool:
 
 # ---------------------------------------------------------------- the cases and the analysis
 
-def plan_jobs(yards: Sequence[GeneratedYard], moved_every: int) -> list[Job]:
-    """One job per yard: ``base``, its two relaxations, ``mirror`` (and ``moved``)."""
+def plan_jobs(yards: Sequence[GeneratedYard], moved_every: int,
+              base_only: bool = False) -> list[Job]:
+    """One job per yard: ``base``, its two relaxations, ``mirror`` (and ``moved``); only
+    ``base`` with ``base_only``."""
     jobs = []
     for y in yards:
-        names = ["base", *(f"relax-{r}" for r in y.relaxations), "mirror"]
-        if moved_every > 0 and y.index % moved_every == 0:
+        names = ["base"] if base_only else ["base", *(f"relax-{r}" for r in y.relaxations),
+                                            "mirror"]
+        if moved_every > 0 and y.index % moved_every == 0 and not base_only:
             names.append("moved")
         jobs.append(("plan", [((y.name, n), variant(y, n)) for n in names]))
     return jobs
@@ -511,7 +514,7 @@ def run(args: argparse.Namespace) -> tuple[list[dict[str, Any]], dict[str, Any],
 
     pool = _Pool(args.workers, {"plan": args.timeout, "track": args.track_timeout})
     try:
-        pool.run(plan_jobs(yards, args.moved_every), keep)
+        pool.run(plan_jobs(yards, args.moved_every, args.base_only), keep)
         planned = [r["yard"] for r in records if r["variant"] == "base" and r["success"]]
         if args.track:
             pool.run(track_jobs(yards, planned, args.track), keep)
@@ -534,6 +537,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="CPU seconds a tracked case may take")
     ap.add_argument("--moved-every", type=int, default=4,
                     help="every M-th yard also rotated and translated (0: none)")
+    ap.add_argument("--base-only", action="store_true",
+                    help="plan only the base yards (no relaxations, mirror, moved): to "
+                         "choose the --track cases sooner")
     ap.add_argument("--out", type=Path, default=Path("out/bench_yards"), help="result directory")
     ap.add_argument("--json", type=Path, help="also write the summary here (for run_all)")
     ap.add_argument("--summarise", action="store_true",
