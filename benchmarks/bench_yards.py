@@ -28,7 +28,8 @@ the yard's clearance minus the tracking allowance.
 Times are wall times on a machine that may be shared: read them as loaded (the CPU time of
 each plan is recorded beside it).
 
-    python benchmarks/bench_yards.py [--yards N] [--seed S] [--track K] [--base-only] [--workers W]
+    python benchmarks/bench_yards.py [--yards N] [--seed S] [--track K] [--base-only]
+        [--track-only] [--workers W]
         [--timeout S] [--moved-every M] [--out DIR] [--json PATH] [--summarise]
         [--compare DIR]
 
@@ -404,6 +405,7 @@ def track_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     tracks = [r for r in records if r["variant"].startswith("track")]
     parked = [r for r in tracks if r.get("parked")]
     return {"cases": len(tracks), "parked": len(parked),
+            "driven": sum(r.get("contact") is not None for r in tracks),
             "contact": sum(bool(r.get("contact")) for r in tracks),
             "parked_below_required_clearance": sum(r.get("clearance_kept") is False
                                                    for r in parked),
@@ -455,7 +457,8 @@ def print_summary(s: dict[str, Any], t: dict[str, Any] | None) -> None:
               f"{v['base_time_s'] or float('nan'):.1f} s vs "
               f"{v['variant_time_s'] or float('nan'):.1f} s)")
     if t is not None:
-        print(f"\ntracked {t['cases']} (trailer ±10 %, 2 cm / 0.2° noise): parked {t['parked']}, "
+        print(f"\ntracked {t['cases']} (trailer ±10 %, 2 cm / 0.2° noise), driven "
+              f"{t.get('driven', t['cases'])}: parked {t['parked']}, "
               f"contact {t['contact']}, parked below clearance − allowance "
               f"{t['parked_below_required_clearance']}; driven clearance "
               f"{_fmt(t['driven_clearance_m']).replace(' s', ' m')}")
@@ -514,8 +517,11 @@ def run(args: argparse.Namespace) -> tuple[list[dict[str, Any]], dict[str, Any],
 
     pool = _Pool(args.workers, {"plan": args.timeout, "track": args.track_timeout})
     try:
-        pool.run(plan_jobs(yards, args.moved_every, args.base_only), keep)
-        planned = [r["yard"] for r in records if r["variant"] == "base" and r["success"]]
+        if args.track_only:  # each tracked case plans its yard itself
+            planned = [y.name for y in yards]
+        else:
+            pool.run(plan_jobs(yards, args.moved_every, args.base_only), keep)
+            planned = [r["yard"] for r in records if r["variant"] == "base" and r["success"]]
         if args.track:
             pool.run(track_jobs(yards, planned, args.track), keep)
     finally:
@@ -540,6 +546,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--base-only", action="store_true",
                     help="plan only the base yards (no relaxations, mirror, moved): to "
                          "choose the --track cases sooner")
+    ap.add_argument("--track-only", action="store_true",
+                    help="no plan stage: track the first K base yards (each case plans its "
+                         "yard; one that does not plan is counted, not driven)")
     ap.add_argument("--out", type=Path, default=Path("out/bench_yards"), help="result directory")
     ap.add_argument("--json", type=Path, help="also write the summary here (for run_all)")
     ap.add_argument("--summarise", action="store_true",
