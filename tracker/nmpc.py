@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,10 @@ class NmpcTracker:
         The resolved limits (default ``settings.limits(params)``), shared with the
         :class:`~tracker.reference.Reference`.
     """
+
+    clock: Callable[[], float] = staticmethod(time.perf_counter)
+    """The timer of each step's ``solve_time_s`` (wall time); a benchmark on a shared machine
+    sets ``staticmethod(time.process_time)``, the process's CPU time."""
 
     def __init__(self, params: VehicleParams, settings: TrackerSettings | None = None,
                  limits: Limits | None = None) -> None:
@@ -195,14 +200,14 @@ class NmpcTracker:
         p = self._pack(x0, v_prev, ref, phase)
         lbx, ubx = self.formulation.bounds(phase)
         w_prev = None if self._w is None or phase != self._phase else self._w
-        t0 = time.perf_counter()
+        t0 = self.clock()
         result: BackendResult | None
         try:
             result = self.backend.solve(w_prev, p, lbx, ubx)
             success, status, iters = result.success, result.status, result.iterations
         except Exception as exc:  # a solver crash is a failed step, never a crashed loop
             result, success, status, iters = None, False, f"exception: {exc}", 0
-        elapsed = time.perf_counter() - t0
+        elapsed = self.clock() - t0
         self.n_solves += 1
         if result is not None and success and np.isfinite(result.w).all():
             self._failures = 0
