@@ -14,6 +14,7 @@ result.
     .venv/bin/python benchmarks/bench_nmpc.py --noisy        # IPOPT's tail: capped vs not
     .venv/bin/python benchmarks/bench_nmpc.py --flags        # -O0..-O3: build vs step time
     .venv/bin/python benchmarks/bench_nmpc.py --yard dock-alley  # clearance lines on vs off
+    .venv/bin/python benchmarks/bench_nmpc.py --ipopt-variants dock-alley  # IPOPT options
 
 ``rti-c`` is timed in the same lockstep; afterwards its recorded case is exported
 (``semipark export-tracker``'s package), built and replayed by the C case runner, whose own
@@ -39,7 +40,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from tracker.backends import IpoptBackend
+from tracker.backends import WARM_MAX_ITER, IpoptBackend
 from tracker.closed_loop import run
 from tracker.compiler import find_compiler
 from tracker.metrics import point_to_polyline_distance
@@ -417,6 +418,90 @@ def yard_constraints(scenario: str, overrides: tuple[str, ...] = ()) -> None:
                   f"{np.percentile(on, 99) / np.percentile(off, 99):.2f}")
 
 
+IPOPT_VARIANTS: dict[str, tuple[dict[str, Any], int]] = {
+    "default": ({}, WARM_MAX_ITER),
+    "uncapped": ({}, 100),
+    "cap3": ({}, 3),
+    "spral": ({"linear_solver": "spral"}, WARM_MAX_ITER),
+    "adaptive-mu": ({"mu_strategy": "adaptive"}, WARM_MAX_ITER),
+    "no-soc": ({"max_soc": 0}, WARM_MAX_ITER),
+    "no-scaling": ({"nlp_scaling_method": "none"}, WARM_MAX_ITER),
+    "limited-memory": ({"hessian_approximation": "limited-memory"}, WARM_MAX_ITER),
+}
+"""(IPOPT options over the backend's, warm iteration cap) of the --ipopt-variants replay."""
+
+
+def _record_ipopt_steps(scenario: str, overrides: tuple[str, ...]) -> tuple[Any, list[Any]]:
+    """Run ``scenario`` in closed loop with the ``ipopt`` backend (re-planning off) and
+    record every solve: (w_prev, p, lbx, ubx, the input applied). The process's tracker of
+    the scenario is built here first, so the run uses it and its backend is observed."""
+    from scenarios import load, run_scenario, tracker_settings
+    from scenarios.jobs.pipeline import drives_legs, tracker_for
+
+    case = load(scenario, [*overrides, "tracker.solver=ipopt", "tracker.replan=never"])
+    settings = tracker_settings(case)
+    tracker = tracker_for(case.vehicle_params(),
+                          settings.for_legs() if drives_legs(case) else settings)
+    backend = tracker.backend
+    solve = backend.solve
+    steps: list[Any] = []
+
+    def recording(w_prev: Any, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray) -> Any:
+        result = solve(w_prev, p, lbx, ubx)
+        steps.append((None if w_prev is None else w_prev.copy(), p.copy(), lbx, ubx,
+                      result.w[tracker.formulation.iu[0]].copy()))
+        return result
+
+    backend.solve = recording  # type: ignore[method-assign]
+    try:
+        outcome = run_scenario(case)
+    finally:
+        del backend.solve
+    status = outcome.tracking.status if outcome.tracking is not None else outcome.status
+    print(f"{scenario}: {len(steps)} IPOPT steps recorded ({status}), clearance pieces "
+          f"{settings.clearance_pieces}")
+    return tracker, steps
+
+
+def ipopt_variants(scenario: str, overrides: tuple[str, ...] = (),
+                   names: tuple[str, ...] = tuple(IPOPT_VARIANTS)) -> None:
+    """IPOPT options and iteration caps on the same problems: the steps of one closed-loop
+    run of ``scenario`` (default backend) are replayed by every variant in lockstep (each
+    step solved by all in turn, each variant warm from its own multipliers), timed in this
+    process's CPU time, so load slows all alike; the ratios to ``default`` are the result."""
+    tracker, steps = _record_ipopt_steps(scenario, overrides)
+    f = tracker.formulation
+    options = dict(tracker.settings.solver_options)
+    backends = {n: IpoptBackend(f, {**options, **IPOPT_VARIANTS[n][0]},
+                                warm_max_iter=IPOPT_VARIANTS[n][1]) for n in names}
+    rows: dict[str, dict[str, list[Any]]] = {n: {"t": [], "it": [], "ok": [], "du": []}
+                                             for n in names}
+    for w_prev, p, lbx, ubx, u_run in steps:
+        for name, backend in backends.items():
+            if w_prev is None:
+                backend.reset()
+            t0 = time.process_time()
+            result = backend.solve(w_prev, p, lbx, ubx)
+            row = rows[name]
+            row["t"].append(time.process_time() - t0)
+            row["it"].append(result.iterations)
+            row["ok"].append(result.success)
+            row["du"].append(float(np.max(np.abs(result.w[f.iu[0]] - u_run)))
+                             if result.success else math.nan)
+    base = np.array(rows[names[0]]["t"]) * 1e3
+    print(f"{'variant':15s} {'med ms':>7s} {'p99 ms':>7s} {'max ms':>7s} {'med ×':>6s} "
+          f"{'p99 ×':>6s} {'it p99':>6s} {'it max':>6s} {'failed':>6s} {'max|Δu|':>8s}  "
+          f"(CPU time; × against {names[0]})")
+    for name, row in rows.items():
+        t, it = np.array(row["t"]) * 1e3, np.array(row["it"])
+        du = np.array(row["du"])
+        print(f"{name:15s} {np.median(t):7.2f} {np.percentile(t, 99):7.2f} {t.max():7.2f} "
+              f"{np.median(t) / np.median(base):6.2f} "
+              f"{np.percentile(t, 99) / np.percentile(base, 99):6.2f} "
+              f"{np.percentile(it, 99):6.0f} {it.max():6d} {len(t) - int(np.sum(row['ok'])):6d} "
+              f"{np.nanmax(du) if np.isfinite(du).any() else math.nan:8.2g}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--heading", type=float, default=0.0, help="start heading [deg]")
@@ -431,10 +516,17 @@ def main() -> None:
     parser.add_argument("--yard", default=None, metavar="SCENARIO",
                         help="a bundled yard scenario: step times with the clearance lines "
                              "off and on, per backend")
+    parser.add_argument("--ipopt-variants", default=None, metavar="SCENARIO",
+                        help="a bundled yard scenario's IPOPT steps replayed by each of "
+                             "IPOPT_VARIANTS (options, caps), CPU time")
+    parser.add_argument("--variants", default=",".join(IPOPT_VARIANTS),
+                        help="with --ipopt-variants: which (the first is the baseline)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="with --yard: scenario overrides")
+                        help="with --yard / --ipopt-variants: scenario overrides")
     args = parser.parse_args()
-    if args.yard:
+    if args.ipopt_variants:
+        ipopt_variants(args.ipopt_variants, tuple(args.set), tuple(args.variants.split(",")))
+    elif args.yard:
         yard_constraints(args.yard, tuple(args.set))
     elif args.noisy:
         noisy()

@@ -198,3 +198,20 @@ def test_model_lengths_are_parameters_not_a_rebuild(solver: str, params: Vehicle
     assert tracker.model_lengths.tolist() == params.lengths.tolist()
     with pytest.raises(ValueError, match="lengths must be 3 finite numbers"):
         tracker.set_model_lengths([3.8, 0.3])
+
+
+def test_the_step_timer_is_the_trackers_clock(params: VehicleParams,
+                                              rti_tracker: NmpcTracker,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    # a benchmark on a shared machine times the steps in CPU time by setting the clock;
+    # a fake clock that advances 0.25 s per reading makes every step "take" exactly 0.25 s
+    readings = iter(np.arange(0.0, 1e4, 0.25))
+    monkeypatch.setattr(NmpcTracker, "clock", staticmethod(lambda: float(next(readings))))
+    path = straight_path(0.0, 0.0, 0.0, 5.0)
+    ref = Reference(path, Slot(x_m=40.0, y_m=0.0, heading_deg=0.0), params,
+                    rti_tracker.settings)
+    result = run(ref, rti_tracker, Plant(params, start_state(path)), phases=("forward",),
+                 envelope=False)
+    steps = result.step_status != "hold"
+    assert steps.sum() > 0
+    np.testing.assert_array_equal(result.solve_time_s[steps], 0.25)
