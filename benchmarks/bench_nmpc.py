@@ -392,9 +392,11 @@ YARD_CASES = (("ipopt", 0), ("ipopt", 2), ("rti-c", 0), ("rti-c", 2))
 def yard_constraints(scenario: str, overrides: tuple[str, ...] = ()) -> None:
     """Step times of a bundled yard scenario with the NMPC's clearance lines off and on,
     per backend, one process, the runs interleaved by backend (load slows them alike).
-    Re-planning is off so each run drives the same plan."""
+    Re-planning is off so each run drives the same plan. Step times are this process's CPU
+    time (:attr:`NmpcTracker.clock`): on a shared machine wall time mostly measures the others."""
     from scenarios import load, run_scenario
 
+    NmpcTracker.clock = staticmethod(time.process_time)
     rows = {}
     for solver, pieces in YARD_CASES:
         outcome = run_scenario(load(scenario, [*overrides, f"tracker.solver={solver}",
@@ -407,7 +409,7 @@ def yard_constraints(scenario: str, overrides: tuple[str, ...] = ()) -> None:
         times = tr.solve_time_s * 1e3
         rows[(solver, pieces)] = times
         clearance = tr.clearance.min_m if tr.clearance is not None else math.nan
-        print(f"{solver:6s} pieces {pieces}: median {np.median(times):.3f} ms, p99 "
+        print(f"{solver:6s} pieces {pieces}: CPU median {np.median(times):.3f} ms, p99 "
               f"{np.percentile(times, 99):.3f} ms, max {times.max():.2f} ms, fallbacks "
               f"{int(tr.fallback.sum())}, driven clearance {clearance:.3f} m, {tr.status}")
     for solver in ("ipopt", "rti-c"):
