@@ -71,7 +71,6 @@ pull-ups) plus ``cusp_steering`` (the largest jump of κ0 at a cusp), ``end_posi
 
 from __future__ import annotations
 
-import itertools
 import logging
 import math
 import time
@@ -160,13 +159,28 @@ def search_seeds(su: AlleySetup, directions: tuple[float, ...]) -> Iterator[Seed
     t = su.task
     start = np.array([0.0, 0.0, t.start_heading_rad + (0.0 if d0 > 0 else math.pi),
                       d0 * t.start_curvature * t.min_radius_m, t.start_hitch_rad])
-    yield search_seed(found, su.offset, t.min_radius_m, ALLEY_INTERVALS, start)[0]
+    yield replace(search_seed(found, su.offset, t.min_radius_m, ALLEY_INTERVALS, start)[0],
+                  source="search")
 
 
-SEED_SOURCES: tuple[SeedSource, ...] = (hand_seeds, search_seeds)
-"""The seed sources, asked in order (module docstring). The hand seeds first: on the bundled
-docks they certify the same plans faster (``benchmarks/bench_search.py``); the search's seed
-where none of them does. ``(search_seeds, hand_seeds)`` puts the search first."""
+SEED_SOURCES: tuple[SeedSource, ...] = (search_seeds, hand_seeds)
+"""The seed sources, asked in order (module docstring). The search's path first: it gives the
+optimiser the manoeuvre's shape (where the cusps are, which way round an obstacle); the hand
+seeds are the fallback where the search found nothing or its seed did not certify
+(``benchmarks/bench_search.py`` measures both orders). ``(hand_seeds, search_seeds)`` puts
+the hand seeds first."""
+
+
+def _leg_counts(su: AlleySetup, sources: tuple[SeedSource, ...]) -> list[int]:
+    """The numbers of legs in the order they are tried: the search path's first when the
+    search is a source and found one (its shape is the likeliest to certify), then the
+    others fewest first."""
+    counts = list(range(2, su.settings.max_legs + 1))
+    found = searched(su) if search_seeds in sources else None
+    if found is not None and found.found and len(found.legs) in counts:
+        counts.remove(len(found.legs))
+        counts.insert(0, len(found.legs))
+    return counts
 
 
 def plan_alley(task: PlanTask, problems: Problems,
@@ -212,7 +226,7 @@ def _fewest_legs(su: AlleySetup, sources: tuple[SeedSource, ...], t0: float) -> 
     until one solves; the first certified manoeuvre, with its idle legs dropped when that
     still certifies, is the result."""
     tries: list[Tried] = []
-    for legs in range(2, su.settings.max_legs + 1):
+    for legs in _leg_counts(su, sources):
         _LOG.info("alley dock: trying %d legs (of at most %d), %.1f s so far", legs,
                   su.settings.max_legs, time.perf_counter() - t0)
         tried = _try_legs(su, leg_directions(legs), sources)
@@ -291,13 +305,26 @@ def _keep(problems: Problems, task: PlanTask, settings: PlanSettings,
 
 def _try_legs(su: AlleySetup, directions: tuple[float, ...], sources: tuple[SeedSource, ...]
               ) -> Tried:
-    """Every seed for legs of ``directions`` until one solves (certified or not)."""
+    """Per source, its seeds for legs of ``directions`` until one solves (certified or not);
+    the next source only when none certified (a source's fallback)."""
     tried = Tried(len(directions))
-    for sd in itertools.chain.from_iterable(src(su, directions) for src in sources):
-        tried = _solve_seed(su, sd, replace(tried, seeds=tried.seeds + 1))
-        if tried.best is not None:
-            break  # solved: tightening, not the seed, is the issue
+    for src in sources:
+        for sd in src(su, directions):
+            one = _solve_seed(su, sd, Tried(len(directions)))
+            tried = _merged(tried, one)
+            if tried.certified:
+                return tried
+            if one.best is not None:
+                break  # solved: tightening, not this source's next seed, is the issue
     return tried
+
+
+def _merged(tried: Tried, one: Tried) -> Tried:
+    """``tried`` with one more seed's attempt ``one``: its last solve, its iterations, and
+    its solution as the best when it fails no more certificates."""
+    out = replace(tried, seeds=tried.seeds + 1, iterations=tried.iterations + one.iterations,
+                  last=one.last or tried.last, kept=one.kept or tried.kept)
+    return out.checked(*one.best) if one.best is not None else out
 
 
 def _solve_seed(su: AlleySetup, sd: Seed, tried: Tried, union: bool = False) -> Tried:

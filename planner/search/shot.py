@@ -123,9 +123,12 @@ def shoot(start: np.ndarray, goals: np.ndarray, goal_cost: np.ndarray, radius: f
     pieces = _trailer_along(start, lengths[idx], kappa[idx], _TRAILER_STEP_M, vehicle_lengths)
     th1 = pieces[-1][:, -1, 3]
     miss = np.abs(np.remainder(th1 - goals[idx, 3] + math.pi, _TWO_PI) - math.pi)
-    hit = idx[miss <= tolerance]
+    on_target = miss <= tolerance
+    hit = idx[on_target]
     if hit.size == 0:
         return None, 0
+    hits = int(hit.size)
+    hit = hit[_screened(pieces, on_target, clear)]
     total = lengths[hit].sum(axis=1) + goal_cost[hit]
     order = hit[np.argsort(total, kind="stable")][:tries]
     for g in order:
@@ -133,8 +136,23 @@ def shoot(start: np.ndarray, goals: np.ndarray, goal_cost: np.ndarray, radius: f
                           vehicle_lengths)
         if shot is not None:
             states, least = shot
-            return Shot(int(g), states, float(lengths[g].sum()), least), int(hit.size)
-    return None, int(hit.size)
+            return Shot(int(g), states, float(lengths[g].sum()), least), hits
+    return None, hits
+
+
+_SCREEN_SLACK_M = 0.1
+"""A screened candidate may fall this far short of the clearance at a coarse sample (its
+trailer there is the coarse integration's) and still be certified."""
+
+
+def _screened(pieces: list[np.ndarray], keep: np.ndarray, clear: YardClearance) -> np.ndarray:
+    """Of the candidates ``keep`` selects, those whose coarse samples (the screening
+    integration's) all keep the clearance less :data:`_SCREEN_SLACK_M`: a cheap filter, so
+    that the costly certification is spent on shots that can pass (it still decides)."""
+    samples = np.concatenate([p[keep] for p in pieces], axis=1)
+    m = samples.shape[1]
+    values = clear.of_states(samples.reshape(-1, 4)).reshape(2, -1, m)
+    return np.asarray(values.min(axis=(0, 2)) >= clear.required_m - _SCREEN_SLACK_M)
 
 
 def _certified(start: np.ndarray, lengths: np.ndarray, kappa: np.ndarray,

@@ -37,8 +37,25 @@ def test_sources_are_asked_in_order_per_number_of_legs(default: PlanResult) -> N
 
     res = alley.plan_alley(TASK, Planner(ALLEY).problems, (nothing, alley.hand_seeds))
     assert asked == [leg_directions(2)]  # two legs certified: no other count was asked
-    assert res.success and res.to_json_dict()["legs"] == default.to_json_dict()["legs"]
-    assert res.length_m == default.length_m and res.reason == default.reason
+    hand = alley.plan_alley(TASK, Planner(ALLEY).problems, (alley.hand_seeds,))
+    assert res.success and res.to_json_dict()["legs"] == hand.to_json_dict()["legs"]
+    assert res.length_m == hand.length_m and res.reason == hand.reason
+    # the default sources (the search's path first) certify the same dock
+    assert default.success and default.length_m == pytest.approx(hand.length_m, rel=5e-3)
+
+
+def test_the_search_path_goes_first_and_sets_the_number_of_legs() -> None:
+    """The default sources ask the search first; the hand seeds are its fallback and are
+    not asked when the search's seed certifies."""
+    asked: list[str] = []
+
+    def hand(su: alley_stages.AlleySetup, directions: tuple[float, ...]) -> Iterator[Seed]:
+        asked.append("hand")
+        yield from alley.hand_seeds(su, directions)
+
+    assert alley.SEED_SOURCES[0] is alley.search_seeds
+    res = alley.plan_alley(TASK, Planner(ALLEY).problems, (alley.search_seeds, hand))
+    assert res.success and asked == []
 
 
 def test_a_seed_on_another_grid_from_a_first_source_is_used(default: PlanResult) -> None:
