@@ -363,7 +363,10 @@ def _rounds(su: AlleySetup, at: Attempt, start: Seed, tried: Tried) -> Tried:
         grew = [len(c) for c in tight.bounds.chosen] != [len(c) for c in bounds.chosen]
         if not at.union and grew:
             return _solve_seed(su, at.seed, tried, union=True)
-        if not tight.again:
+        if not tight.again or (at.seed.source == "search"
+                               and tight.bounds.intervals > bounds.intervals):
+            # a search seed whose solution parts from its certified motion hands over to
+            # the fallback seeds rather than to the costly finer grid
             return tried
         bounds, warm = tight.bounds, Warm(warm.ocp, warm.polys, sol.w)
     return tried
