@@ -13,7 +13,9 @@ Before any solve, necessary conditions (:mod:`planner.certify.alley_necessary`: 
 clear, the parked rig clear, the trailer able to turn to the slot's heading) are checked; one that
 fails is a proof, reported ``infeasible`` with its reason. For each number of legs:
 
-1. In a frame with the start at the origin, a seed from the seed sources (below); today's
+1. In the task's canonical frame (:mod:`planner.manoeuvres.frame`: the slot's, reflected when
+   the start is on the slot's right) with the start at the origin, a seed from the seed
+   sources (below); today's
    is geometric (:mod:`planner.manoeuvres.alley_seed`): the way out of the slot driven
    forward, reversed, for the last leg; the Dubins path from the start to where it ends
    before it; straight back-and-forth legs for the extra cusps.
@@ -104,6 +106,7 @@ from planner.manoeuvres.alley_stages import (
     tighten,
     warm_start,
 )
+from planner.manoeuvres.frame import TaskFrame
 from planner.ocp.alley_ocp import AlleySolution, Seed, leg_directions
 from planner.ocp.store import Problems
 from planner.result import PlanResult, PlanStatus
@@ -222,26 +225,27 @@ def _fewest_legs(su: AlleySetup, sources: tuple[SeedSource, ...], t0: float) -> 
             iterations = sum(tr.iterations for tr in tries) + (fewer.iterations if fewer else 0)
             return _certified(su, fewer or tried, iterations, t0)
     found = searched(su) if search_seeds in sources else None
-    return failed(su.task, su.settings, tries, sum(tr.iterations for tr in tries), t0, found)
+    return failed(su.world, su.settings, tries, sum(tr.iterations for tr in tries), t0, found)
 
 
 def _certified(su: AlleySetup, tried: Tried, iterations: int, t0: float) -> PlanResult:
     assert tried.best is not None
     out, sol = tried.best
     status: PlanStatus = "solved" if sol.return_status == "Solve_Succeeded" else "acceptable"
-    _keep(su.problems, su.task, su.settings, sol)
-    return result(su.task, su.settings, out, sol, status,
-                  success_reason(out, su.task, su.settings), iterations, t0)
+    _keep(su.problems, CertifiedAlley(su.world, su.settings, sol, su.to_map))
+    return result(su.world, su.settings, out, sol, status,
+                  success_reason(out, su.world, su.settings), iterations, t0)
 
 
 @dataclass(frozen=True)
 class CertifiedAlley:
-    """A manoeuvre a Planner certified: the task and settings it was certified for and the
-    optimiser's solution it came from (local frame, start at the origin)."""
+    """A manoeuvre a Planner certified: the task and settings it was certified for, the
+    optimiser's solution it came from (the OCP's frame) and that frame in the task's."""
 
     task: PlanTask
     settings: PlanSettings
     solution: AlleySolution
+    to_map: TaskFrame
 
 
 REUSE_KEPT = 8
@@ -267,11 +271,10 @@ def _reused(task: PlanTask, settings: PlanSettings, certified: list[Any],
     v = task.vehicle
     sig_f = task.sharpness_per_m2
     sigmas = {1.0: sig_f, -1.0: sig_f * v.forward_speed_mps / v.reverse_speed_mps}
-    offset = np.asarray(task.start_xy, dtype=float)
     for kept in certified:
         if kept.settings != settings or not _same_ends(kept.task, task):
             continue
-        out = certify_solution(kept.solution, task, settings, sigmas, offset)
+        out = certify_solution(kept.solution, task, settings, sigmas, kept.to_map)
         if not out.failed:
             sol = kept.solution
             status: PlanStatus = ("solved" if sol.return_status == "Solve_Succeeded"
@@ -282,10 +285,9 @@ def _reused(task: PlanTask, settings: PlanSettings, certified: list[Any],
     return None
 
 
-def _keep(problems: Problems, task: PlanTask, settings: PlanSettings,
-          sol: AlleySolution) -> None:
+def _keep(problems: Problems, certified: CertifiedAlley) -> None:
     if problems.certified is not None:
-        kept = [CertifiedAlley(task, settings, sol), *problems.certified]
+        kept = [certified, *problems.certified]
         problems.certified[:] = kept[:REUSE_KEPT]
 
 

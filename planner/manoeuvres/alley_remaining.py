@@ -7,11 +7,11 @@ reverse, forward, reverse). :func:`plan_remaining` re-plans those legs, and only
 ``task.vehicle`` (e.g. with the estimated trailer length):
 
 1. The planned legs still to drive (their samples: position, both headings, steering
-   curvature) become the OCP's :class:`~planner.ocp.alley_ocp.Seed` in the frame with the
-   start at the origin (:func:`remaining_seed`): nodes (x, y, φ, z, ψ) at equal arc length,
-   inputs from the change of z. Their directions must be the last legs of an alley dock
-   (alternating, ending reversing: :func:`~planner.ocp.alley_ocp.remaining_directions`),
-   else the task is ``invalid_task``.
+   curvature) become the OCP's :class:`~planner.ocp.alley_ocp.Seed` in the task's canonical
+   frame with the start at the origin (:func:`remaining_seed`): nodes (x, y, φ, z, ψ) at
+   equal arc length, inputs from the change of z. Their directions must be the last legs of
+   an alley dock (alternating, ending reversing:
+   :func:`~planner.ocp.alley_ocp.remaining_directions`), else the task is ``invalid_task``.
 2. The same stages as a whole plan (:func:`planner.manoeuvres.alley.solve_seed`) but the
    coarse solve (the seed is a solution on the fine grid already: ``Seed.solved``): the fine
    OCP, the certificate (:func:`planner.certify.alley.certify_chains`: each
@@ -93,8 +93,8 @@ def _leg_nodes(samples: LegSamples, d: float, n: int, radius: float) -> tuple[np
 
 
 def remaining_seed(su: AlleySetup, legs: Sequence[PlannedLeg]) -> Seed:
-    """The OCP's seed from planned legs (task frame) in the setup's frame (start at the
-    origin), on :data:`~planner.manoeuvres.alley_stages.ALLEY_INTERVALS` per leg.
+    """The OCP's seed from planned legs (task frame) in the setup's OCP frame (canonical, start
+    at the origin), on :data:`~planner.manoeuvres.alley_stages.ALLEY_INTERVALS` per leg.
 
     Each leg's travel heading is shifted by whole turns to continue the one before it (φ flips
     by π at a cusp) and, for the first, to start at the task's start heading, as the OCP's
@@ -106,8 +106,7 @@ def remaining_seed(su: AlleySetup, legs: Sequence[PlannedLeg]) -> Seed:
     phi = su.task.start_heading_rad + (0.0 if directions[0] > 0 else math.pi)
     nodes, inputs, lengths = [], [], []
     for leg, d in zip(legs, directions, strict=True):
-        x, length = _leg_nodes(leg.samples, d, n, r)
-        x[:, :2] -= su.offset
+        x, length = _leg_nodes(su.to_map.samples_to_local(leg.samples), d, n, r)
         x[:, 2] += 2 * math.pi * round((phi - x[0, 2]) / (2 * math.pi))
         h = max(length, 1e-9) / n
         inputs.append(np.diff(x[:, 3]) / r / h / su.sigmas[d])
@@ -181,7 +180,7 @@ def plan_remaining(task: PlanTask, legs: Sequence[PlannedLeg], problems: Problem
 
 def _report(su: AlleySetup, tried: Tried, t0: float) -> PlanResult:
     """The remaining legs' result: certified, certified short, or why nothing solved."""
-    task, settings = su.task, su.settings
+    task, settings = su.world, su.settings
     if tried.best is not None:
         out, sol = tried.best
         if not out.failed:

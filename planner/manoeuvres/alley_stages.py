@@ -4,8 +4,10 @@
          ─► warm_start ─► Warm ─► fine ─► AlleySolution ─► certify ─► Outcome
          ─► tighten ─► Tightened (new Bounds, or give up) ─► warm_start ...
 
-What every stage shares is the :class:`AlleySetup` (the task in the frame with the start at
-the origin, the yard's pieces, the sharpness per direction, the built problems). The loop that
+What every stage shares is the :class:`AlleySetup` (the task in its canonical frame,
+:mod:`planner.manoeuvres.frame`, and the OCP's frame: that with the start at the origin; the yard's
+pieces, the sharpness per direction, the built problems). The certificate runs on the task as
+given, on the legs mapped back into its frame (:func:`certify`). The loop that
 strings the stages together over seeds and numbers of legs is :mod:`planner.manoeuvres.alley`.
 """
 
@@ -20,6 +22,7 @@ import numpy as np
 from planner.certify.alley import Outcome, stop_axle
 from planner.manoeuvres.alley_chains import certify_solution
 from planner.manoeuvres.alley_seed import best_lines, init_lines, yard_pieces
+from planner.manoeuvres.frame import TaskFrame, canonical
 from planner.ocp.alley_ocp import AlleyOcp, AlleySolution, Seed, node_states
 from planner.ocp.pieces import Piece, body_corners, bucket, near, padded
 from planner.ocp.store import Problems
@@ -61,9 +64,11 @@ _U_MARGIN = 1e-3
 
 @dataclass(frozen=True)
 class AlleySetup:
-    """What every stage shares: the task in the local frame (start at the origin)."""
+    """What every stage shares: the task in its canonical frame, ``offset`` (its start) the
+    OCP frame's origin there; the task as given and the map back into its frame."""
 
     task: PlanTask
+    """The task in the canonical frame (:func:`planner.manoeuvres.frame.canonical`)."""
     settings: PlanSettings
     v: VehicleParams
     slot: Slot
@@ -76,6 +81,10 @@ class AlleySetup:
     clearance: float
     problems: Problems
     """Owns the built OCPs (one per size bucket and number of legs)."""
+    world: PlanTask
+    """The task as given (its map frame): what the certificate and the result are in."""
+    to_map: TaskFrame
+    """The OCP's frame (canonical, start at the origin) in the task's map frame."""
     memo: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
     """This plan's results that several seed sources share (the search's outcome), computed
     once per plan."""
@@ -135,8 +144,11 @@ class Tightened:
     again: bool
 
 
-def setup(task: PlanTask, settings: PlanSettings, problems: Problems) -> AlleySetup:
-    """The shared setup of ``task`` (it has a vehicle and a slot)."""
+def setup(world: PlanTask, settings: PlanSettings, problems: Problems) -> AlleySetup:
+    """The shared setup of ``world`` (it has a vehicle and a slot), solved in its canonical
+    frame (the one place the frame is chosen)."""
+    assert world.vehicle is not None and world.slot is not None
+    task, frame = canonical(world)
     assert task.vehicle is not None and task.slot is not None
     v = task.vehicle
     offset = np.asarray(task.start_xy, dtype=float)
@@ -146,7 +158,7 @@ def setup(task: PlanTask, settings: PlanSettings, problems: Problems) -> AlleySe
                       stop_axle(task.slot, v, task.stop_margin_m),
                       {1.0: sig_f, -1.0: sig_f * v.forward_speed_mps / v.reverse_speed_mps},
                       pieces, planes, task.yard.clearance_m if task.yard is not None else 0.0,
-                      problems)
+                      problems, world, frame.shifted(offset))
 
 
 def pieces_named(su: AlleySetup, bounds: Bounds) -> tuple[str, ...]:
@@ -290,8 +302,9 @@ def fine(su: AlleySetup, at: Attempt, bounds: Bounds, warm: Warm) -> AlleySoluti
 
 
 def certify(su: AlleySetup, sol: AlleySolution) -> Outcome:
-    """Stage 4 (solution → outcome): every leg certified, the whole motion checked."""
-    return certify_solution(sol, su.task, su.settings, su.sigmas, su.offset)
+    """Stage 4 (solution → outcome): every leg certified, the whole motion checked, in the
+    task's own frame."""
+    return certify_solution(sol, su.world, su.settings, su.sigmas, su.to_map)
 
 
 def _clearance_tightened(su: AlleySetup, bounds: Bounds, out: Outcome, refine: bool) -> Bounds:
