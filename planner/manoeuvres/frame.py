@@ -221,9 +221,34 @@ def canonical(task: PlanTask) -> tuple[PlanTask, TaskFrame]:
     """``task`` (with a slot) in its canonical frame, and the frame (module docstring).
 
     The canonical slot is exactly ``Slot(0, 0, SLOT_HEADING_DEG, width, depth)``: the same
-    bits for every copy of the yard.
+    bits for every copy of the yard; the obstacles come in canonical order (:func:`_place`),
+    each with its name, and every polygon from its lowest vertex (:func:`_first_lowest`).
     """
     assert task.slot is not None
     frame = canonical_frame(task)
     slot = replace(task.slot, x_m=0.0, y_m=0.0, heading_deg=SLOT_HEADING_DEG)
-    return frame.task_to_local(task, slot), frame
+    local = frame.task_to_local(task, slot)
+    yard = local.yard
+    if yard is not None:
+        obstacles = sorted((Obstacle(o.name, _first_lowest(o.polygon)) for o in yard.obstacles),
+                           key=_place)
+        boundary = None if yard.boundary is None else _first_lowest(yard.boundary)
+        local = replace(local, yard=Yard(tuple(obstacles), boundary, yard.clearance_m))
+    return local, frame
+
+
+def _first_lowest(polygon: np.ndarray) -> np.ndarray:
+    """The polygon's vertices from its lowest-leftmost (to :data:`ON_AXIS_M`), in the same
+    cyclic order: copies of a polygon listed from another vertex become the same array."""
+    q = np.round(np.asarray(polygon, dtype=float) / ON_AXIS_M)
+    first = min(range(q.shape[0]), key=lambda i: (q[i, 1], q[i, 0]))
+    return np.roll(polygon, -first, axis=0)
+
+
+def _place(obstacle: Obstacle) -> tuple[int, int, str]:
+    """Obstacles in canonical order: by the centroid of their vertices across, then along the
+    slot (to :data:`ON_AXIS_M`), then by name; a task and its copies (whose obstacles a
+    scenario may list in another order, a mirror image by its stall numbers) list them alike,
+    so the optimiser's constraints come in the same order too."""
+    cx, cy = np.asarray(obstacle.polygon, dtype=float).mean(axis=0)
+    return round(float(cx) / ON_AXIS_M), round(float(cy) / ON_AXIS_M), obstacle.name
