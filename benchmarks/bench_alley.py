@@ -382,7 +382,7 @@ def leg_iterations(legs: list[int]) -> list[dict[str, Any]]:
     rows = []
     for n_legs in legs:
         dirs = leg_directions(n_legs)
-        sd = seed(task, su.v, su.slot, su.offset, alley.ALLEY_INTERVALS, su.stop,
+        sd = seed(su.task, su.v, su.slot, su.offset, alley.ALLEY_INTERVALS, su.stop,
                   *SEED_SHAPES[0], dirs)
         at = alley_stages.attempt(su, sd, not alley.PER_LEG_PIECES)
         warm = alley_stages.warm_start(su, at, at.bounds, sd, None)

@@ -103,7 +103,10 @@ class Planner:
         Without ``task.vehicle`` and ``task.slot`` this is the forward leg alone
         (:meth:`plan_path`); with them the whole manoeuvre as legs, certified for the hitch
         limit and, in a yard, for clearance (:func:`planner.manoeuvres.paper.plan_manoeuvre`); the
-        ``alley-dock`` manoeuvre ends in the slot (:func:`planner.manoeuvres.alley.plan_alley`).
+        ``alley-dock`` manoeuvre ends in the slot (:func:`planner.manoeuvres.alley.plan_alley`),
+        solved in the task's canonical frame (the slot's, mirror-canonical:
+        :mod:`planner.manoeuvres.frame`) and certified in the task's own, so a translated,
+        rotated or mirrored yard is the same problem.
         """
         return guarded(task, self.settings, lambda: self._dispatch(task))
 

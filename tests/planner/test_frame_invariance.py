@@ -168,28 +168,35 @@ def _plan(held: Planner, mapping: dict[str, Any]) -> PlanResult:
     return planner.plan(plan_task(scenario))
 
 
+@pytest.fixture(scope="module")
+def dock_alley(held: Planner) -> PlanResult:
+    return _plan(held, _mapping("dock-alley"))
+
+
 @pytest.mark.parametrize("kind", ["mirror", "moved"])
-def test_dock_alley_is_frame_free(held: Planner, kind: str) -> None:
+def test_dock_alley_is_frame_free(held: Planner, dock_alley: PlanResult, kind: str) -> None:
     mapping = _mapping("dock-alley")
-    base = _plan(held, mapping)
+    base = dock_alley
     assert base.success, base.reason
     other = _plan(held, mirrored(mapping) if kind == "mirror" else _moved(mapping))
     assert other.status == base.status
     assert other.length_m == pytest.approx(base.length_m, rel=1e-6)
     assert other.clearance_m == pytest.approx(base.clearance_m, abs=1e-6)
     assert other.clearance_by_obstacle_m.keys() == base.clearance_by_obstacle_m.keys()
+    assert other.max_hitch_deg == pytest.approx(base.max_hitch_deg, abs=1e-6)
     _assert_same_path(base, other, kind, mapping, 1e-6)
 
 
 def test_a_generated_yard_is_frame_free(held: Planner) -> None:
-    yard = generate_yards(2, seed=0)[1]
+    """A generated yard with neighbours and posts (``yardgen`` seed 0, yard 3) and its
+    mirror image: the same verdict, legs and path, mapped."""
+    yard = generate_yards(4, seed=0)[3]
     base = _plan(held, variant(yard, "base"))
-    for kind in ("mirror", "moved"):
-        other = _plan(held, variant(yard, kind))
-        assert other.status == base.status and other.verdict == base.verdict
-        if base.success:
-            assert len(other.legs) == len(base.legs)
-            assert other.length_m == pytest.approx(base.length_m, rel=1e-6)
+    other = _plan(held, variant(yard, "mirror"))
+    assert other.status == base.status and other.verdict == base.verdict
+    assert base.success, base.reason
+    assert other.length_m == pytest.approx(base.length_m, rel=1e-6)
+    _assert_same_path(base, other, "mirror", variant(yard, "base"), 1e-6)
 
 
 def test_a_symmetric_yard_plans_as_its_mirror(held: Planner) -> None:
