@@ -63,6 +63,7 @@ def _move_pose(section: dict[str, Any], rigid: _Rigid, flip: tuple[str, ...] = (
 
 def _move_obstacle(obstacle: dict[str, Any], rigid: _Rigid) -> None:
     if obstacle.get("box") is not None:
+        obstacle["box"].setdefault("heading_deg", 0.0)  # the schema's default turns too
         _move_pose(obstacle["box"], rigid)
     if obstacle.get("polygon") is not None:
         obstacle["polygon"] = [rigid.point(p) for p in obstacle["polygon"]]

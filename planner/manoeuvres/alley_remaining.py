@@ -7,8 +7,8 @@ reverse, forward, reverse). :func:`plan_remaining` re-plans those legs, and only
 ``task.vehicle`` (e.g. with the estimated trailer length):
 
 1. The planned legs still to drive (their samples: position, both headings, steering
-   curvature) become the OCP's :class:`~planner.ocp.alley_ocp.Seed` in the task's canonical
-   frame with the start at the origin (:func:`remaining_seed`): nodes (x, y, φ, z, ψ) at
+   curvature) become the OCP's :class:`~planner.ocp.alley_ocp.Seed` in the map's axes with
+   the start at the origin (:func:`remaining_seed`): nodes (x, y, φ, z, ψ) at
    equal arc length, inputs from the change of z. Their directions must be the last legs of
    an alley dock (alternating, ending reversing:
    :func:`~planner.ocp.alley_ocp.remaining_directions`), else the task is ``invalid_task``.
@@ -42,6 +42,7 @@ from planner.curves.legs import LegSamples
 from planner.manoeuvres.alley import solve_seed
 from planner.manoeuvres.alley_report import Tried, invalid, result, success_reason
 from planner.manoeuvres.alley_stages import ALLEY_INTERVALS, INFEASIBLE, AlleySetup, setup
+from planner.manoeuvres.frame import TaskFrame
 from planner.ocp.alley_ocp import Seed, remaining_directions
 from planner.ocp.store import Problems
 from planner.result import PlanResult, PlanStatus
@@ -92,9 +93,19 @@ def _leg_nodes(samples: LegSamples, d: float, n: int, radius: float) -> tuple[np
     return nodes, float(s[-1] - s[0])
 
 
+def _to_local(to_map: TaskFrame, x: np.ndarray) -> np.ndarray:
+    """Nodes (x, y, φ, z, ψ) in the map moved into the OCP's frame (positions, travel
+    heading; z and ψ change sign with a reflection)."""
+    out = np.array(x, dtype=float)
+    out[:, :2] = to_map.to_local(x[:, :2])
+    out[:, 2] = to_map.heading_to_local(x[:, 2])
+    out[:, 3:] = to_map.sign * x[:, 3:]
+    return out
+
+
 def remaining_seed(su: AlleySetup, legs: Sequence[PlannedLeg]) -> Seed:
-    """The OCP's seed from planned legs (task frame) in the setup's OCP frame (canonical, start
-    at the origin), on :data:`~planner.manoeuvres.alley_stages.ALLEY_INTERVALS` per leg.
+    """The OCP's seed from planned legs (task frame) in the setup's OCP frame (start at the
+    origin), on :data:`~planner.manoeuvres.alley_stages.ALLEY_INTERVALS` per leg.
 
     Each leg's travel heading is shifted by whole turns to continue the one before it (φ flips
     by π at a cusp) and, for the first, to start at the task's start heading, as the OCP's
@@ -106,7 +117,8 @@ def remaining_seed(su: AlleySetup, legs: Sequence[PlannedLeg]) -> Seed:
     phi = su.task.start_heading_rad + (0.0 if directions[0] > 0 else math.pi)
     nodes, inputs, lengths = [], [], []
     for leg, d in zip(legs, directions, strict=True):
-        x, length = _leg_nodes(su.to_map.samples_to_local(leg.samples), d, n, r)
+        x, length = _leg_nodes(leg.samples, d, n, r)
+        x = _to_local(su.to_map, x)
         x[:, 2] += 2 * math.pi * round((phi - x[0, 2]) / (2 * math.pi))
         h = max(length, 1e-9) / n
         inputs.append(np.diff(x[:, 3]) / r / h / su.sigmas[d])
@@ -174,7 +186,10 @@ def plan_remaining(task: PlanTask, legs: Sequence[PlannedLeg], problems: Problem
         return replace(invalid(task, settings, f"No remaining legs are possible: {why} (a "
                                f"necessary condition, checked before any solve).", t0),
                        status="infeasible")
-    su = setup(task, settings, problems)
+    # in the map's axes: from a solved warm start on the curvature bound, whether IPOPT
+    # succeeds depends on how the problem is written down (the order of its constraints), and
+    # a re-plan is warm from the plan's own legs, which are in the map
+    su = setup(task, settings, problems, frame_free=False)
     return _report(su, solve_seed(su, remaining_seed(su, legs)), t0)
 
 

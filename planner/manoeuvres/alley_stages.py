@@ -22,7 +22,7 @@ import numpy as np
 from planner.certify.alley import Outcome, stop_axle
 from planner.manoeuvres.alley_chains import certify_solution
 from planner.manoeuvres.alley_seed import best_lines, init_lines, yard_pieces
-from planner.manoeuvres.frame import TaskFrame, canonical
+from planner.manoeuvres.frame import MAP_AXES, TaskFrame, canonical
 from planner.ocp.alley_ocp import AlleyOcp, AlleySolution, Seed, node_states
 from planner.ocp.pieces import Piece, body_corners, bucket, near, padded
 from planner.ocp.store import Problems
@@ -144,11 +144,13 @@ class Tightened:
     again: bool
 
 
-def setup(world: PlanTask, settings: PlanSettings, problems: Problems) -> AlleySetup:
+def setup(world: PlanTask, settings: PlanSettings, problems: Problems,
+          frame_free: bool = True) -> AlleySetup:
     """The shared setup of ``world`` (it has a vehicle and a slot), solved in its canonical
-    frame (the one place the frame is chosen)."""
+    frame (the one place the frame is chosen); ``frame_free`` False: in the map's axes (the
+    start at the origin all the same)."""
     assert world.vehicle is not None and world.slot is not None
-    task, frame = canonical(world)
+    task, frame = canonical(world) if frame_free else (world, MAP_AXES)
     assert task.vehicle is not None and task.slot is not None
     v = task.vehicle
     offset = np.asarray(task.start_xy, dtype=float)

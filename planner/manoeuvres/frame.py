@@ -31,11 +31,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from planner.curves.families import Bezier, PiecewiseBezier
-from planner.curves.legs import LegSamples
 from planner.settings import PlanTask
 from vehicle.yard import Obstacle, Slot, Yard
 
-__all__ = ["SLOT_HEADING_DEG", "TaskFrame", "canonical", "canonical_frame", "reflects"]
+__all__ = ["MAP_AXES", "SLOT_HEADING_DEG", "TaskFrame", "canonical", "canonical_frame", "reflects"]
 
 SLOT_HEADING_DEG = 90.0
 """The slot's heading in the canonical frame: out of the slot along +y (the bundled yards'
@@ -114,14 +113,6 @@ class TaskFrame:
                        goal_heading_rad=float(self.heading_to_world(ends.goal_heading_rad)),
                        start_curvature=self.sign * ends.start_curvature)
 
-    def samples_to_local(self, samples: LegSamples) -> LegSamples:
-        """A leg's samples (map) in the local frame: positions, both headings, steering."""
-        xy = self.to_local(np.column_stack([samples.x_m, samples.y_m]))
-        return LegSamples(np.asarray(samples.s_m, dtype=float), xy[:, 0], xy[:, 1],
-                          self.heading_to_local(samples.tractor_heading_rad),
-                          self.heading_to_local(samples.trailer_heading_rad),
-                          self.sign * np.asarray(samples.curvature_per_m, dtype=float))
-
     def task_to_local(self, task: PlanTask, slot: Slot | None = None) -> PlanTask:
         """``task`` in the local frame: poses, yard (obstacles keep their names), slot
         (``slot`` when given: the exact canonical slot), hitch and curvature signs."""
@@ -149,6 +140,10 @@ class TaskFrame:
         a task and its mirror image list the same vertices in the same order."""
         local = self.to_local(np.asarray(world, dtype=float))
         return local[::-1] if self.reflect else local
+
+
+MAP_AXES = TaskFrame(0.0, False, np.zeros(2))
+"""The map's own frame (the identity)."""
 
 
 def _pair(p: np.ndarray) -> tuple[float, float]:
@@ -222,7 +217,7 @@ def canonical(task: PlanTask) -> tuple[PlanTask, TaskFrame]:
 
     The canonical slot is exactly ``Slot(0, 0, SLOT_HEADING_DEG, width, depth)``: the same
     bits for every copy of the yard; the obstacles come in canonical order (:func:`_place`),
-    each with its name, and every polygon from its lowest vertex (:func:`_first_lowest`).
+    each with its name, and every polygon from its lowest vertex (:func:`_from_lowest`).
     """
     assert task.slot is not None
     frame = canonical_frame(task)
@@ -230,25 +225,28 @@ def canonical(task: PlanTask) -> tuple[PlanTask, TaskFrame]:
     local = frame.task_to_local(task, slot)
     yard = local.yard
     if yard is not None:
-        obstacles = sorted((Obstacle(o.name, _first_lowest(o.polygon)) for o in yard.obstacles),
+        obstacles = sorted((Obstacle(o.name, _from_lowest(o.polygon)) for o in yard.obstacles),
                            key=_place)
-        boundary = None if yard.boundary is None else _first_lowest(yard.boundary)
+        boundary = None if yard.boundary is None else _from_lowest(yard.boundary)
         local = replace(local, yard=Yard(tuple(obstacles), boundary, yard.clearance_m))
     return local, frame
 
 
-def _first_lowest(polygon: np.ndarray) -> np.ndarray:
-    """The polygon's vertices from its lowest-leftmost (to :data:`ON_AXIS_M`), in the same
-    cyclic order: copies of a polygon listed from another vertex become the same array."""
+def _from_lowest(polygon: np.ndarray) -> np.ndarray:
+    """The polygon's vertices from its lowest (to :data:`ON_AXIS_M`; of two, the one on the
+    slot's right, +x), in the same cyclic order: copies of a polygon listed from another
+    vertex become the same array. (A stall-aligned box of :func:`vehicle.yard.box_polygon`
+    and a dock's boundary start there already.)"""
     q = np.round(np.asarray(polygon, dtype=float) / ON_AXIS_M)
-    first = min(range(q.shape[0]), key=lambda i: (q[i, 1], q[i, 0]))
+    first = min(range(q.shape[0]), key=lambda i: (q[i, 1], -q[i, 0]))
     return np.roll(polygon, -first, axis=0)
 
 
 def _place(obstacle: Obstacle) -> tuple[int, int, str]:
-    """Obstacles in canonical order: by the centroid of their vertices across, then along the
-    slot (to :data:`ON_AXIS_M`), then by name; a task and its copies (whose obstacles a
-    scenario may list in another order, a mirror image by its stall numbers) list them alike,
-    so the optimiser's constraints come in the same order too."""
+    """Obstacles in canonical order: by the centroid of their vertices from the slot's right
+    to its left (−x), then along the slot (to :data:`ON_AXIS_M`), then by name; a task and its
+    copies (whose obstacles a scenario may list in another order, a mirror image by its stall
+    numbers) list them alike, so the optimiser's constraints come in the same order too (a
+    dock's stalls, numbered from the right, keep theirs)."""
     cx, cy = np.asarray(obstacle.polygon, dtype=float).mean(axis=0)
-    return round(float(cx) / ON_AXIS_M), round(float(cy) / ON_AXIS_M), obstacle.name
+    return -round(float(cx) / ON_AXIS_M), round(float(cy) / ON_AXIS_M), obstacle.name
