@@ -13,7 +13,9 @@ Before any solve, necessary conditions (:mod:`planner.certify.alley_necessary`: 
 clear, the parked rig clear, the trailer able to turn to the slot's heading) are checked; one that
 fails is a proof, reported ``infeasible`` with its reason. For each number of legs:
 
-1. In a frame with the start at the origin, a seed from the seed sources (below); today's
+1. In the task's canonical frame (:mod:`planner.manoeuvres.frame`: the slot's, reflected when
+   the start is on the slot's right) with the start at the origin, a seed from the seed
+   sources (below); today's
    is geometric (:mod:`planner.manoeuvres.alley_seed`): the way out of the slot driven
    forward, reversed, for the last leg; the Dubins path from the start to where it ends
    before it; straight back-and-forth legs for the extra cusps.
@@ -71,7 +73,6 @@ pull-ups) plus ``cusp_steering`` (the largest jump of κ0 at a cusp), ``end_posi
 
 from __future__ import annotations
 
-import itertools
 import logging
 import math
 import time
@@ -104,6 +105,7 @@ from planner.manoeuvres.alley_stages import (
     tighten,
     warm_start,
 )
+from planner.manoeuvres.frame import TaskFrame
 from planner.ocp.alley_ocp import AlleySolution, Seed, leg_directions
 from planner.ocp.store import Problems
 from planner.result import PlanResult, PlanStatus
@@ -160,13 +162,28 @@ def search_seeds(su: AlleySetup, directions: tuple[float, ...]) -> Iterator[Seed
     t = su.task
     start = np.array([0.0, 0.0, t.start_heading_rad + (0.0 if d0 > 0 else math.pi),
                       d0 * t.start_curvature * t.min_radius_m, t.start_hitch_rad])
-    yield search_seed(found, su.offset, t.min_radius_m, ALLEY_INTERVALS, start)[0]
+    yield replace(search_seed(found, su.offset, t.min_radius_m, ALLEY_INTERVALS, start)[0],
+                  source="search")
 
 
-SEED_SOURCES: tuple[SeedSource, ...] = (hand_seeds, search_seeds)
-"""The seed sources, asked in order (module docstring). The hand seeds first: on the bundled
-docks they certify the same plans faster (``benchmarks/bench_search.py``); the search's seed
-where none of them does. ``(search_seeds, hand_seeds)`` puts the search first."""
+SEED_SOURCES: tuple[SeedSource, ...] = (search_seeds, hand_seeds)
+"""The seed sources, asked in order (module docstring). The search's path first: it gives the
+optimiser the manoeuvre's shape (where the cusps are, which way round an obstacle); the hand
+seeds are the fallback where the search found nothing or its seed did not certify
+(``benchmarks/bench_search.py`` measures both orders). ``(hand_seeds, search_seeds)`` puts
+the hand seeds first."""
+
+
+def _leg_counts(su: AlleySetup, sources: tuple[SeedSource, ...]) -> list[int]:
+    """The numbers of legs in the order they are tried: the search path's first when the
+    search is a source and found one (its shape is the likeliest to certify), then the
+    others fewest first."""
+    counts = list(range(2, su.settings.max_legs + 1))
+    found = searched(su) if search_seeds in sources else None
+    if found is not None and found.found and len(found.legs) in counts:
+        counts.remove(len(found.legs))
+        counts.insert(0, len(found.legs))
+    return counts
 
 
 def plan_alley(task: PlanTask, problems: Problems,
@@ -212,7 +229,7 @@ def _fewest_legs(su: AlleySetup, sources: tuple[SeedSource, ...], t0: float) -> 
     until one solves; the first certified manoeuvre, with its idle legs dropped when that
     still certifies, is the result."""
     tries: list[Tried] = []
-    for legs in range(2, su.settings.max_legs + 1):
+    for legs in _leg_counts(su, sources):
         _LOG.info("alley dock: trying %d legs (of at most %d), %.1f s so far", legs,
                   su.settings.max_legs, time.perf_counter() - t0)
         tried = _try_legs(su, leg_directions(legs), sources)
@@ -222,26 +239,27 @@ def _fewest_legs(su: AlleySetup, sources: tuple[SeedSource, ...], t0: float) -> 
             iterations = sum(tr.iterations for tr in tries) + (fewer.iterations if fewer else 0)
             return _certified(su, fewer or tried, iterations, t0)
     found = searched(su) if search_seeds in sources else None
-    return failed(su.task, su.settings, tries, sum(tr.iterations for tr in tries), t0, found)
+    return failed(su.world, su.settings, tries, sum(tr.iterations for tr in tries), t0, found)
 
 
 def _certified(su: AlleySetup, tried: Tried, iterations: int, t0: float) -> PlanResult:
     assert tried.best is not None
     out, sol = tried.best
     status: PlanStatus = "solved" if sol.return_status == "Solve_Succeeded" else "acceptable"
-    _keep(su.problems, su.task, su.settings, sol)
-    return result(su.task, su.settings, out, sol, status,
-                  success_reason(out, su.task, su.settings), iterations, t0)
+    _keep(su.problems, CertifiedAlley(su.world, su.settings, sol, su.to_map))
+    return result(su.world, su.settings, out, sol, status,
+                  success_reason(out, su.world, su.settings), iterations, t0)
 
 
 @dataclass(frozen=True)
 class CertifiedAlley:
-    """A manoeuvre a Planner certified: the task and settings it was certified for and the
-    optimiser's solution it came from (local frame, start at the origin)."""
+    """A manoeuvre a Planner certified: the task and settings it was certified for, the
+    optimiser's solution it came from (the OCP's frame) and that frame in the task's."""
 
     task: PlanTask
     settings: PlanSettings
     solution: AlleySolution
+    to_map: TaskFrame
 
 
 REUSE_KEPT = 8
@@ -267,11 +285,10 @@ def _reused(task: PlanTask, settings: PlanSettings, certified: list[Any],
     v = task.vehicle
     sig_f = task.sharpness_per_m2
     sigmas = {1.0: sig_f, -1.0: sig_f * v.forward_speed_mps / v.reverse_speed_mps}
-    offset = np.asarray(task.start_xy, dtype=float)
     for kept in certified:
         if kept.settings != settings or not _same_ends(kept.task, task):
             continue
-        out = certify_solution(kept.solution, task, settings, sigmas, offset)
+        out = certify_solution(kept.solution, task, settings, sigmas, kept.to_map)
         if not out.failed:
             sol = kept.solution
             status: PlanStatus = ("solved" if sol.return_status == "Solve_Succeeded"
@@ -282,22 +299,34 @@ def _reused(task: PlanTask, settings: PlanSettings, certified: list[Any],
     return None
 
 
-def _keep(problems: Problems, task: PlanTask, settings: PlanSettings,
-          sol: AlleySolution) -> None:
+def _keep(problems: Problems, certified: CertifiedAlley) -> None:
     if problems.certified is not None:
-        kept = [CertifiedAlley(task, settings, sol), *problems.certified]
+        kept = [certified, *problems.certified]
         problems.certified[:] = kept[:REUSE_KEPT]
 
 
 def _try_legs(su: AlleySetup, directions: tuple[float, ...], sources: tuple[SeedSource, ...]
               ) -> Tried:
-    """Every seed for legs of ``directions`` until one solves (certified or not)."""
+    """Per source, its seeds for legs of ``directions`` until one solves (certified or not);
+    the next source only when none certified (a source's fallback)."""
     tried = Tried(len(directions))
-    for sd in itertools.chain.from_iterable(src(su, directions) for src in sources):
-        tried = _solve_seed(su, sd, replace(tried, seeds=tried.seeds + 1))
-        if tried.best is not None:
-            break  # solved: tightening, not the seed, is the issue
+    for src in sources:
+        for sd in src(su, directions):
+            one = _solve_seed(su, sd, Tried(len(directions)))
+            tried = _merged(tried, one)
+            if tried.certified:
+                return tried
+            if one.best is not None:
+                break  # solved: tightening, not this source's next seed, is the issue
     return tried
+
+
+def _merged(tried: Tried, one: Tried) -> Tried:
+    """``tried`` with one more seed's attempt ``one``: its last solve, its iterations, and
+    its solution as the best when it fails no more certificates."""
+    out = replace(tried, seeds=tried.seeds + 1, iterations=tried.iterations + one.iterations,
+                  last=one.last or tried.last, kept=one.kept or tried.kept)
+    return out.checked(*one.best) if one.best is not None else out
 
 
 def _solve_seed(su: AlleySetup, sd: Seed, tried: Tried, union: bool = False) -> Tried:
@@ -336,7 +365,10 @@ def _rounds(su: AlleySetup, at: Attempt, start: Seed, tried: Tried) -> Tried:
         grew = [len(c) for c in tight.bounds.chosen] != [len(c) for c in bounds.chosen]
         if not at.union and grew:
             return _solve_seed(su, at.seed, tried, union=True)
-        if not tight.again:
+        if not tight.again or (at.seed.source == "search"
+                               and tight.bounds.intervals > bounds.intervals):
+            # a search seed whose solution parts from its certified motion hands over to
+            # the fallback seeds rather than to the costly finer grid
             return tried
         bounds, warm = tight.bounds, Warm(warm.ocp, warm.polys, sol.w)
     return tried
