@@ -195,8 +195,8 @@ class Drive:
         return self.commanded_steer - float(np.sum(pending[:, 1])) * self.dt
 
     def stop_for_clearance(self) -> None:
-        """Drive the stop the monitor certified last (braking, the wheels held),
-        then brake on until at rest."""
+        """Drive the stop the monitor certified last (its inputs after the first: braking,
+        steering as that candidate does), then brake on until at rest."""
         stop = np.zeros((0, 2)) if self.monitor is None else self.monitor.stop
         for u in stop:
             if abs(self.v_prev) <= self.settings.standstill_mps or self.out_of_time():

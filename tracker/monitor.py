@@ -2,13 +2,21 @@
 
 Each control step, before the NMPC's input is applied, the monitor rolls the shared model
 (the dynamics of :mod:`vehicle.kinematics`, the controller's current lengths, and a known
-steering lag and input delay) forward from the measured state twice: over the plan's inputs
-for the whole horizon, and over the first input followed by braking at the acceleration
-limit with the wheels held — the stop the truck can still make after this step. Both
-motions are certified against the yard between samples
-(:func:`vehicle.clearance.certify_trajectory_clearance`). When either comes below zero the
-step is refused: the truck drives the stop the previous step certified (its braking part)
-and the run ends ``stopped_for_clearance`` naming the obstacle.
+steering lag and input delay) forward from the measured state: over the plan's inputs for
+the whole horizon, and over each *stop candidate*, the first input followed by braking at the
+acceleration limit to rest —
+
+* ``held``: with the wheels held (a stop that needs no steering to go right);
+* ``retrace``: steering as the horizon does at the same travelled distance (for the
+  kinematic model the path depends only on the steering as a function of distance, so this
+  stop stays on the horizon's path; the steering's angle and rate limits are kept, and where
+  the lag lets it leave the path, the rolled model shows it).
+
+Every motion is certified against the yard between samples
+(:func:`vehicle.clearance.certify_trajectory_clearance`). A step is accepted when the horizon
+and at least one stop candidate keep clear; the clear candidate (the one keeping the most)
+becomes the stop a later refused step drives, its whole input sequence, steering included.
+A refused step ends the run ``stopped_for_clearance`` naming the obstacle.
 The monitor uses no solver output but the inputs, so a wrong or failed solve cannot pass it.
 """
 
@@ -25,7 +33,10 @@ from vehicle.kinematics import dynamics, rk4_step
 from vehicle.params import VehicleParams
 from vehicle.yard import Yard
 
-__all__ = ["MonitorVerdict", "SafetyMonitor"]
+__all__ = ["STOP_CANDIDATES", "MonitorVerdict", "SafetyMonitor"]
+
+STOP_CANDIDATES = ("retrace", "held")
+"""The stop candidates, in the order they are tried."""
 
 
 @dataclass(frozen=True)
@@ -35,15 +46,33 @@ class MonitorVerdict:
     motion: str
     """'horizon' (the plan's inputs) or 'stop' (first input, then braking)."""
     report: ClearanceReport
-    """The certified clearance of that motion."""
+    """The certified clearance of that motion (for 'stop': the candidate keeping the most)."""
+    candidate: str = ""
+    """For 'stop': the candidate of :attr:`report` (:data:`STOP_CANDIDATES`)."""
 
     def reason(self, t: float) -> str:
         """The run's reason text."""
         r = self.report
         when = "" if r.at is None else f" {r.at:.1f} s ahead"
-        return (f"safety monitor at t = {t:.1f} s: the predicted {self.motion} motion of the "
+        what = f"{self.motion} motion" + (f" (the {self.candidate} stop, the best candidate)"
+                                          if self.candidate else "")
+        return (f"safety monitor at t = {t:.1f} s: the predicted {what} of the "
                 f"{r.body or 'body'} would come within {r.min_m:.3f} m (certified) of "
                 f"{r.obstacle!r}{when}; truck braked to a stop")
+
+
+@dataclass(frozen=True)
+class _Rollout:
+    """A motion of the model: its inputs, states and certificate."""
+
+    inputs: np.ndarray
+    states: np.ndarray
+    commanded: np.ndarray
+    report: ClearanceReport
+
+    @property
+    def clear(self) -> bool:
+        return self.report.min_m >= 0.0 and not self.report.contact
 
 
 class SafetyMonitor:
@@ -68,12 +97,14 @@ class SafetyMonitor:
         self.params, self.yard, self.accel, self.dt = params, yard, float(accel), float(dt)
         self.steer_lag_s = float(steer_lag_s)
         self.stop: np.ndarray = np.zeros((0, 2))
-        """The braking part of the last certified stop motion (what a refused step drives)."""
+        """The last certified stop after its first input (what a refused step drives)."""
+        self.stop_candidate = ""
+        """Which candidate :attr:`stop` is ('' before the first accepted step)."""
 
     def check(self, x_meas: Any, inputs: np.ndarray, lengths: Any,
               pending: np.ndarray | None = None,
               commanded_steer: float | None = None) -> MonitorVerdict | None:
-        """None when both predicted motions keep clear; else the verdict.
+        """None when the horizon and at least one stop candidate keep clear; else the verdict.
 
         Parameters
         ----------
@@ -85,7 +116,7 @@ class SafetyMonitor:
             The controller's model lengths (L0, a, L1).
         pending
             (k, 2) commands still on their way to the actuators (an input delay of k
-            steps), applied before either motion.
+            steps), applied before every motion.
         commanded_steer
             With a steering lag: the angle the actuator is following now [rad] (None: the
             measured one).
@@ -97,32 +128,80 @@ class SafetyMonitor:
         x0[4] = min(max(x0[4], -model.max_steer_rad), model.max_steer_rad)
         plan = np.asarray(inputs, dtype=float).reshape(-1, 2)
         before = np.zeros((0, 2)) if pending is None else np.asarray(pending).reshape(-1, 2)
-        stop = self._stop_inputs(plan)
         cmd = float(x0[4]) if commanded_steer is None else float(commanded_steer)
-        for motion, us in (("stop", np.vstack([before, stop])),
-                           ("horizon", np.vstack([before, plan]))):
-            states = self._roll(x0, cmd, us, (L0, a, L1))
-            report = certify_trajectory_clearance(states, np.abs(us[:, 0]), self.dt, model,
-                                                  self.yard)
-            if report.min_m < 0.0 or report.contact:
-                return MonitorVerdict(motion, report)
-        self.stop = stop[1:]
+        horizon = self._certify(x0, cmd, np.vstack([before, plan]), model)
+        if not horizon.clear:
+            return MonitorVerdict("horizon", horizon.report)
+        stops = {name: self._certify(x0, cmd, np.vstack([before, stop]), model)
+                 for name, stop in self.stop_candidates(x0, cmd, before, plan, horizon,
+                                                        model).items()}
+        best = max(stops, key=lambda name: stops[name].report.min_m)
+        if not stops[best].clear:
+            return MonitorVerdict("stop", stops[best].report, best)
+        self.stop = stops[best].inputs[len(before) + 1:]
+        self.stop_candidate = best
         return None
 
-    def _stop_inputs(self, plan: np.ndarray) -> np.ndarray:
-        """The plan's first input, then braking at the limit to rest with the wheels held
-        (a stop that needs no steering to go right)."""
-        v = float(plan[0, 0])
-        steps = [np.array([v, float(plan[0, 1])])]
+    def stop_candidates(self, x0: np.ndarray, cmd: float, before: np.ndarray,
+                        plan: np.ndarray, horizon: _Rollout,
+                        model: VehicleParams) -> dict[str, np.ndarray]:
+        """Each candidate's inputs: the plan's first input, then braking to rest
+        (:data:`STOP_CANDIDATES`; the commands still on their way are not part of them)."""
+        speeds = self._braking_speeds(float(plan[0, 0]))
+        held = np.column_stack([speeds, np.zeros(len(speeds))])
+        held[0, 1] = plan[0, 1]
+        retrace = self._retrace(x0, cmd, before, plan[0], speeds[1:], horizon, model)
+        return {"retrace": retrace, "held": held}
+
+    def _braking_speeds(self, v: float) -> np.ndarray:
+        """v, then braking at the limit to rest, one speed per step."""
+        speeds = [v]
         while abs(v) > 1e-9:
             v = math.copysign(max(0.0, abs(v) - self.accel * self.dt), v)
-            steps.append(np.array([v, 0.0]))
-        return np.array(steps)
+            speeds.append(v)
+        return np.array(speeds)
+
+    def _retrace(self, x0: np.ndarray, cmd: float, before: np.ndarray, first: np.ndarray,
+                 speeds: np.ndarray, horizon: _Rollout, model: VehicleParams) -> np.ndarray:
+        """The first input, then ``speeds`` with the steering rate that brings the angle
+        (with a lag: the commanded angle) to the horizon's at the distance travelled by the
+        end of each step, inside the angle and rate limits."""
+        lengths = (model.tractor_wheelbase_m, model.coupling_offset_m,
+                   model.trailer_wheelbase_m)
+        dmax, rate, dt = model.max_steer_rad, model.max_steer_rate_radps, self.dt
+        lagged = self.steer_lag_s > 0.0
+        path_s, path_steer = _steering_by_distance(
+            horizon.inputs, horizon.commanded if lagged else horizon.states[:, 4], dt)
+        start = len(before) + 1
+        states, cmds = self._roll(x0, cmd, np.vstack([before, first[None]]), lengths)
+        x, c = states[-1], float(cmds[-1])
+        s = float(np.sum(np.abs(horizon.inputs[:start, 0]))) * dt
+        out = [np.asarray(first, dtype=float)]
+        for v in speeds:
+            s += abs(float(v)) * dt
+            target = min(max(float(np.interp(s, path_s, path_steer)), -dmax), dmax)
+            now = c if lagged else float(x[4])
+            u = np.array([float(v), min(max((target - now) / dt, -rate), rate)])
+            out.append(u)
+            states, cmds = self._roll(x, c, u[None], lengths)
+            x, c = states[-1], float(cmds[-1])
+        return np.array(out)
+
+    def _certify(self, x0: np.ndarray, cmd: float, inputs: np.ndarray,
+                 model: VehicleParams) -> _Rollout:
+        """Roll ``inputs`` from x0 and certify the motion's clearance between samples."""
+        lengths = (model.tractor_wheelbase_m, model.coupling_offset_m,
+                   model.trailer_wheelbase_m)
+        states, commanded = self._roll(x0, cmd, inputs, lengths)
+        report = certify_trajectory_clearance(states, np.abs(inputs[:, 0]), self.dt, model,
+                                              self.yard)
+        return _Rollout(inputs, states, commanded, report)
 
     def _roll(self, x0: np.ndarray, commanded: float, inputs: np.ndarray,
-              lengths: tuple[float, ...]) -> np.ndarray:
-        """The model's states from x0 under ``inputs`` (steering kept inside its stop)."""
-        out = [x0]
+              lengths: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """The model's states from x0 under ``inputs`` (steering kept inside its stop), and
+        the commanded angle at each sample (what a lagging actuator follows)."""
+        out, cmds = [x0], [commanded]
         dmax, tau, dt = self.params.max_steer_rad, self.steer_lag_s, self.dt
         cmd = commanded
         for u in inputs:
@@ -130,10 +209,21 @@ class SafetyMonitor:
                 x, cmd = _lagged_step(out[-1], cmd, u, lengths, dt, tau)
             else:
                 x = np.asarray(rk4_step(out[-1], u, lengths, dt), dtype=float).reshape(-1)
+                cmd = float(x[4])
             x[4] = min(max(x[4], -dmax), dmax)
             cmd = min(max(cmd, -dmax), dmax)
             out.append(x)
-        return np.array(out)
+            cmds.append(cmd)
+        return np.array(out), np.array(cmds)
+
+
+def _steering_by_distance(inputs: np.ndarray, steer: np.ndarray,
+                          dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(distance travelled, steering) at the samples of a motion, the distances strictly
+    increasing (of samples at one distance, the first: standing still steers no path)."""
+    s = np.concatenate([[0.0], np.cumsum(np.abs(inputs[:, 0]) * dt)])
+    keep = np.concatenate([[True], np.diff(s) > 1e-12])
+    return s[keep], np.asarray(steer)[keep]
 
 
 def _lagged_step(x: np.ndarray, cmd: float, u: np.ndarray, lengths: tuple[float, ...],
