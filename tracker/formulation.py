@@ -20,7 +20,8 @@ per step (acceleration). Constraints, by name:
 * ``accel``: |v_k − v_{k−1}| <= a_max dt (v_{−1}: the speed applied last step);
 * ``clearance``: at k = 1..N, for each body and each of its ``clearance_pieces`` line slots,
   every corner p of the body's rectangle keeps n·p − offset + s >= 0, with the line (n,
-  offset) a parameter chosen per step from the reference (:mod:`tracker.keep_clear`) and
+  offset) a parameter chosen per step from the predicted motion (the previous solution
+  shifted; the reference on a phase's first step, :mod:`tracker.keep_clear`) and
   s >= 0 a slack shared by the four corners, priced ρ s in the cost (an exact ℓ1 penalty:
   the constraint holds whenever it can, and the QP is never infeasible);
 * bounds: |δ| <= δ_max, |δ̇| <= δ̇_max, v within the phase's direction and speed limit.

@@ -164,8 +164,19 @@ class NmpcTracker:
         """The step's parameter vector, in a buffer reused by every step (valid until the
         next call)."""
         lines = (None if self.keep_clear is None
-                 else self.keep_clear.lines(ref, self.model_lengths))
+                 else self.keep_clear.lines(ref, self.model_lengths, self.predicted(phase)))
         return self.formulation.pack(self._p, x0, v_prev, ref, phase, self.model_lengths, lines)
+
+    def predicted(self, phase: str) -> np.ndarray | None:
+        """The states (N+1, 5) the stored plan predicts from this step on (shifted one step,
+        its tail extended by holding the last input); None without a finite plan of
+        ``phase``. The separating lines are taken on them."""
+        if self._w is None or phase != self._phase or not np.all(np.isfinite(self._w)):
+            return None
+        states = self._w[self._ix]
+        tail = np.asarray(rk4_step(states[-1], self._w[self._iu[-1]], self.model_lengths,
+                                   self.dt), dtype=float).reshape(1, -1)
+        return np.vstack([states[1:], tail])
 
     def step(self, x_meas: Any, ref: RefWindow, phase: str, v_prev: float) -> StepResult:
         """One control step.
