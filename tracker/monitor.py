@@ -36,7 +36,9 @@ from vehicle.yard import Yard
 __all__ = ["STOP_CANDIDATES", "MonitorVerdict", "SafetyMonitor"]
 
 STOP_CANDIDATES = ("retrace", "held")
-"""The stop candidates, in the order they are tried."""
+"""The stop candidates."""
+SUBSTEPS = 4
+"""Default samples per control step of the certified motions."""
 
 
 @dataclass(frozen=True)
@@ -90,12 +92,20 @@ class SafetyMonitor:
         Control step [s].
     steer_lag_s
         The steering actuator's known time constant [s] (0: none).
+    substeps
+        Samples per control step at which each motion is rolled and certified. The inputs
+        are held over a step, so these are samples of the same motion; the certificate's
+        allowance between samples shrinks with their spacing (it is about half the farthest
+        body point's travel between two samples).
     """
 
     def __init__(self, params: VehicleParams, yard: Yard, accel: float, dt: float,
-                 steer_lag_s: float = 0.0) -> None:
+                 steer_lag_s: float = 0.0, substeps: int = SUBSTEPS) -> None:
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ValueError(f"SafetyMonitor substeps must be an integer >= 1, got {substeps!r}")
         self.params, self.yard, self.accel, self.dt = params, yard, float(accel), float(dt)
         self.steer_lag_s = float(steer_lag_s)
+        self.substeps = substeps
         self.stop: np.ndarray = np.zeros((0, 2))
         """The last certified stop after its first input (what a refused step drives)."""
         self.stop_candidate = ""
@@ -173,7 +183,7 @@ class SafetyMonitor:
         path_s, path_steer = _steering_by_distance(
             horizon.inputs, horizon.commanded if lagged else horizon.states[:, 4], dt)
         start = len(before) + 1
-        states, cmds = self._roll(x0, cmd, np.vstack([before, first[None]]), lengths)
+        states, cmds = self._roll(x0, cmd, np.vstack([before, first[None]]), lengths, self.substeps)
         x, c = states[-1], float(cmds[-1])
         s = float(np.sum(np.abs(horizon.inputs[:start, 0]))) * dt
         out = [np.asarray(first, dtype=float)]
@@ -183,7 +193,7 @@ class SafetyMonitor:
             now = c if lagged else float(x[4])
             u = np.array([float(v), min(max((target - now) / dt, -rate), rate)])
             out.append(u)
-            states, cmds = self._roll(x, c, u[None], lengths)
+            states, cmds = self._roll(x, c, u[None], lengths, self.substeps)
             x, c = states[-1], float(cmds[-1])
         return np.array(out)
 
@@ -192,19 +202,21 @@ class SafetyMonitor:
         """Roll ``inputs`` from x0 and certify the motion's clearance between samples."""
         lengths = (model.tractor_wheelbase_m, model.coupling_offset_m,
                    model.trailer_wheelbase_m)
-        states, commanded = self._roll(x0, cmd, inputs, lengths)
-        report = certify_trajectory_clearance(states, np.abs(inputs[:, 0]), self.dt, model,
-                                              self.yard)
-        return _Rollout(inputs, states, commanded, report)
+        n = self.substeps
+        states, commanded = self._roll(x0, cmd, inputs, lengths, n)
+        report = certify_trajectory_clearance(states, np.repeat(np.abs(inputs[:, 0]), n),
+                                              self.dt / n, model, self.yard)
+        return _Rollout(inputs, states[::n], commanded[::n], report)
 
     def _roll(self, x0: np.ndarray, commanded: float, inputs: np.ndarray,
-              lengths: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
-        """The model's states from x0 under ``inputs`` (steering kept inside its stop), and
-        the commanded angle at each sample (what a lagging actuator follows)."""
+              lengths: tuple[float, ...], substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """The model's states from x0 under ``inputs``, each held over a step of
+        ``substeps`` samples (steering kept inside its stop), and the commanded angle at
+        each sample (what a lagging actuator follows)."""
         out, cmds = [x0], [commanded]
-        dmax, tau, dt = self.params.max_steer_rad, self.steer_lag_s, self.dt
+        dmax, tau, dt = self.params.max_steer_rad, self.steer_lag_s, self.dt / substeps
         cmd = commanded
-        for u in inputs:
+        for u in np.repeat(inputs, substeps, axis=0):
             if tau > 0.0:
                 x, cmd = _lagged_step(out[-1], cmd, u, lengths, dt, tau)
             else:
