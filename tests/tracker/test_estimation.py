@@ -113,12 +113,7 @@ def test_nominal_trailer_keeps_the_nominal_model(params: VehicleParams) -> None:
     np.testing.assert_array_equal(runs[0].inputs, runs[1].inputs)
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param("dock-alley", marks=pytest.mark.xfail(strict=True, reason=(
-        "issue 20: with the 10 % longer trailer and noise the safety monitor's held-wheel "
-        "stop would come within -0.279 m (certified) of stall+1, so the truck stops for "
-        "clearance at 18.0 s instead of parking"))),
-    "paper-perpendicular", "paper-yard"])
+@pytest.mark.parametrize("name", ["dock-alley", "paper-perpendicular", "paper-yard"])
 def test_mismatch_and_noise_are_parked(name: str) -> None:
     # issue 11's target: +10 % trailer length, 2 cm / 0.2° noise, parked within 2× the
     # nominal errors (lateral 0.1 m, heading 0.6°), no contact
