@@ -153,3 +153,25 @@ def test_stopping_for_clearance_drives_the_certified_stop_with_its_steering(
     d.stop_for_clearance()
     np.testing.assert_allclose(np.array(d.rec.inputs[before:before + 3]), stop, atol=1e-12)
     assert abs(d.v_prev) <= settings.standstill_mps
+
+
+def test_finer_samples_of_the_same_motion_accept_a_close_pass_the_step_samples_refuse(
+        params: VehicleParams) -> None:
+    # Straight past a post 0.06 m beside the wider body's left side: clear everywhere, but
+    # the between-sample allowance at the control step (half of 0.2 m of travel) exceeds
+    # the gap.
+    x0 = np.zeros(5)
+    plan = np.tile([V, 0.0], (30, 1))
+    half = max(params.tractor.width_m, params.trailer.width_m) / 2
+    post = Obstacle("post", box_polygon(6.0, half + 0.06 + 0.3, 0.0, 0.6, 0.6))
+    yard = Yard(obstacles=(post,))
+    states = _roll(params, x0, plan)
+    sampled = certify_trajectory_clearance(states, np.abs(plan[:, 0]), DT, params, yard)
+    assert 0.05 < sampled.sampled_min_m <= 0.06 + 1e-9 and sampled.min_m < 0.0
+    coarse = SafetyMonitor(params, yard, ACCEL, DT, substeps=1)
+    verdict = coarse.check(x0, plan, params.lengths)
+    assert verdict is not None and verdict.motion == "horizon"
+    fine = SafetyMonitor(params, yard, ACCEL, DT)
+    assert fine.substeps == 4 and fine.check(x0, plan, params.lengths) is None
+    with pytest.raises(ValueError, match="substeps"):
+        SafetyMonitor(params, yard, ACCEL, DT, substeps=0)
