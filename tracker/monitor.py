@@ -143,7 +143,7 @@ class SafetyMonitor:
         if not horizon.clear:
             return MonitorVerdict("horizon", horizon.report)
         stops = {name: self._certify(x0, cmd, np.vstack([before, stop]), model)
-                 for name, stop in self.stop_candidates(x0, cmd, before, plan, horizon,
+                 for name, stop in self._stop_candidates(x0, cmd, before, plan, horizon,
                                                         model).items()}
         best = max(stops, key=lambda name: stops[name].report.min_m)
         if not stops[best].clear:
@@ -152,7 +152,7 @@ class SafetyMonitor:
         self.stop_candidate = best
         return None
 
-    def stop_candidates(self, x0: np.ndarray, cmd: float, before: np.ndarray,
+    def _stop_candidates(self, x0: np.ndarray, cmd: float, before: np.ndarray,
                         plan: np.ndarray, horizon: _Rollout,
                         model: VehicleParams) -> dict[str, np.ndarray]:
         """Each candidate's inputs: the plan's first input, then braking to rest
