@@ -35,9 +35,9 @@ def _within_targets(record: dict[str, Any], scale: float = 1.0) -> None:
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "issue 20: the safety monitor's held-wheel stop from the swing would come within -0.035 m"
-    ' (certified) of stall-1-tractor, so the truck stops for clearance at 18.8 s instead of '
-    'parking'))
+    "issue 20: both runs drive into the stall (the monitor no longer stops them) but fail "
+    "clearance_kept: driven clearance 0.182 m (3.95 m stalls) and 0.197 m (4.3 m), certified "
+    "at one sample a control step, against the 0.20 m required"))
 def test_parked_rigs_beside_wider_stalls_from_the_right(tmp_path: Path) -> None:
     # mirrored start (x > 0, heading 180 + 10), whole rigs parked in the neighbours, stalls
     # between and at the issue's widths (varied through slot.width_m alone)
@@ -53,9 +53,9 @@ def test_parked_rigs_beside_wider_stalls_from_the_right(tmp_path: Path) -> None:
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "issue 20: with the NMPC's clearance rows this seed's run now ends parked without the "
-    'settle, so the case no longer exercises it (the settle has its own tests in '
-    'tests/tracker/test_settle.py)'))
+    "issue 20: with the NMPC's clearance rows seed 2 ends parked without the settle (final "
+    "hitch 1.83 deg, inside the 2 deg tolerance), so the case no longer exercises it; no other "
+    "seed was searched yet (the settle has its own tests in tests/tracker/test_settle.py)"))
 def test_noise_ends_with_the_hitch_settled_in_the_stall(tmp_path: Path) -> None:
     # this seed's noise leaves the tractor 2.02° to the trailer at the stop (tolerance 2°):
     # without the settling shuffle it fails the hitch check, with it every check passes
