@@ -199,6 +199,7 @@ def test_a_generated_yard_is_frame_free(held: Planner) -> None:
     _assert_same_path(base, other, "mirror", variant(yard, "base"), 1e-6)
 
 
+@pytest.mark.slow
 def test_a_symmetric_yard_plans_as_its_mirror(held: Planner) -> None:
     """The tie-break: the same path in the map (not its mirror image) for both."""
     base = _plan(held, _symmetric())
