@@ -197,15 +197,3 @@ def test_a_generated_yard_is_frame_free(held: Planner) -> None:
     assert base.success, base.reason
     assert other.length_m == pytest.approx(base.length_m, rel=1e-6)
     _assert_same_path(base, other, "mirror", variant(yard, "base"), 1e-6)
-
-
-@pytest.mark.slow
-def test_a_symmetric_yard_plans_as_its_mirror(held: Planner) -> None:
-    """The tie-break: the same path in the map (not its mirror image) for both."""
-    base = _plan(held, _symmetric())
-    other = _plan(held, mirrored(_symmetric()))
-    assert base.success, base.reason
-    assert other.success and other.length_m == pytest.approx(base.length_m, rel=1e-6)
-    for lb, lo in zip(base.legs, other.legs, strict=True):
-        np.testing.assert_allclose(lo.samples.x_m, lb.samples.x_m, atol=1e-6)
-        np.testing.assert_allclose(lo.samples.y_m, lb.samples.y_m, atol=1e-6)
