@@ -150,8 +150,8 @@ def _result(d: Drive, plan: list[Phase], phases: tuple[str, ...], outcome: Outco
                               reference, d.phase_end, env, true_lengths)
     if reference.legs and reference.yard is not None:  # the wall check does not apply there
         metrics = dataclasses.replace(metrics, min_wall_clearance_m=math.nan)
-    yard_clearance = _driven_clearance(states, np.array(rec.speed_bound), d.dt, reference,
-                                       d.plant)
+    yard_clearance = _driven_clearance(states, rec.substates, np.array(rec.speed_bound), d.dt,
+                                       reference, d.plant)
     checks = parked_checks(states[-1], reference, metrics.min_wall_clearance_m, d.settings,
                            yard_clearance, true_lengths)
     parked = all(checks.values()) and "reverse" in d.phase_end
@@ -205,13 +205,21 @@ def _check_matching(reference: Reference, controller: Controller) -> None:
                          f"from the controller's {params.lengths}: use one VehicleParams")
 
 
-def _driven_clearance(states: np.ndarray, speeds: np.ndarray, dt: float, reference: Reference,
+def _driven_clearance(states: np.ndarray, substates: list[np.ndarray | None],
+                      speeds: np.ndarray, dt: float, reference: Reference,
                       plant: PlantLike) -> ClearanceReport | None:
     """Certified clearance of the true motion to the yard, with the true vehicle's bodies
-    (``speeds``: per step the largest |v| the plant applied)."""
+    (``speeds``: per step the largest |v| the plant applied), at the plant's samples within
+    each step when it reports them for every step (the allowance between samples shrinks
+    with their spacing), else at the steps."""
     if reference.yard is None:
         return None
     params = getattr(plant, "true_params", reference.params)
+    fine = [s for s in substates if s is not None]
+    if fine and len(fine) == len(speeds) and len({len(s) for s in fine}) == 1:
+        k = len(fine[0])
+        states = np.vstack([states[:1], *fine])
+        speeds, dt = np.repeat(speeds, k), dt / k
     return certify_trajectory_clearance(states, speeds, dt, params, reference.yard)
 
 

@@ -66,6 +66,8 @@ class Recorder:
         self.leg: list[int] = []
         self.speed_bound: list[float] = []
         """Per step, max |v| the plant's actuators applied (a delayed plant: older commands)."""
+        self.substates: list[np.ndarray | None] = []
+        """Per step, the plant's true states at equal spacing within it (None: not known)."""
         self.current_leg = 0
 
     def add(self, u: np.ndarray, phase: str, status: str, iterations: int, solve_time: float,
@@ -130,7 +132,8 @@ class Drive:
         """The model's trailer length from each sample on."""
         yard = reference.yard
         self.monitor = (SafetyMonitor(reference.params, yard, reference.accel_limit, self.dt,
-                                      float(getattr(plant, "steer_lag_s", 0.0)))
+                                      float(getattr(plant, "steer_lag_s", 0.0)),
+                                      margin_m=self.settings.safety_margin_m)
                         if self.settings.safety_monitor and yard is not None
                         and not yard.is_empty else None)
         self.commanded_steer = float(self.x_meas[4])
@@ -173,6 +176,7 @@ class Drive:
                                        -dmax), dmax)
         self.rec.speed_bound.append(float(getattr(self.plant, "last_speed_bound",
                                                   abs(float(applied[0])))))
+        self.rec.substates.append(getattr(self.plant, "last_substates", None))
         self.t += self.dt
         self.v_prev = float(applied[0])
         self.x_meas = self.plant.measure()

@@ -72,9 +72,9 @@ class _Rollout:
     commanded: np.ndarray
     report: ClearanceReport
 
-    @property
-    def clear(self) -> bool:
-        return self.report.min_m >= 0.0 and not self.report.contact
+    def keeps(self, margin_m: float) -> bool:
+        """Certified at least ``margin_m`` from everything, and no contact."""
+        return self.report.min_m >= margin_m and not self.report.contact
 
 
 class SafetyMonitor:
@@ -92,6 +92,10 @@ class SafetyMonitor:
         Control step [s].
     steer_lag_s
         The steering actuator's known time constant [s] (0: none).
+    margin_m
+        The clearance a predicted motion must keep [m]: room for what the model gets wrong
+        (the estimated trailer length, measurement noise), since the monitor is sound only
+        for its model.
     substeps
         Samples per control step at which each motion is rolled and certified. The inputs
         are held over a step, so these are samples of the same motion; the certificate's
@@ -100,12 +104,14 @@ class SafetyMonitor:
     """
 
     def __init__(self, params: VehicleParams, yard: Yard, accel: float, dt: float,
-                 steer_lag_s: float = 0.0, substeps: int = SUBSTEPS) -> None:
+                 steer_lag_s: float = 0.0, substeps: int = SUBSTEPS,
+                 margin_m: float = 0.0) -> None:
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
             raise ValueError(f"SafetyMonitor substeps must be an integer >= 1, got {substeps!r}")
         self.params, self.yard, self.accel, self.dt = params, yard, float(accel), float(dt)
         self.steer_lag_s = float(steer_lag_s)
         self.substeps = substeps
+        self.margin_m = float(margin_m)
         self.stop: np.ndarray = np.zeros((0, 2))
         """The last certified stop after its first input (what a refused step drives)."""
         self.stop_candidate = ""
@@ -140,13 +146,13 @@ class SafetyMonitor:
         before = np.zeros((0, 2)) if pending is None else np.asarray(pending).reshape(-1, 2)
         cmd = float(x0[4]) if commanded_steer is None else float(commanded_steer)
         horizon = self._certify(x0, cmd, np.vstack([before, plan]), model)
-        if not horizon.clear:
+        if not horizon.keeps(self.margin_m):
             return MonitorVerdict("horizon", horizon.report)
         stops = {name: self._certify(x0, cmd, np.vstack([before, stop]), model)
                  for name, stop in self._stop_candidates(x0, cmd, before, plan, horizon,
                                                         model).items()}
         best = max(stops, key=lambda name: stops[name].report.min_m)
-        if not stops[best].clear:
+        if not stops[best].keeps(self.margin_m):
             return MonitorVerdict("stop", stops[best].report, best)
         self.stop = stops[best].inputs[len(before) + 1:]
         self.stop_candidate = best

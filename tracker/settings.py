@@ -278,6 +278,10 @@ class TrackerSettings:
     """Each step certify the clearance of the predicted horizon (the plan's inputs on the
     model, from the measured state) and of a stop braked from the next state; when either
     would touch, brake to a stop and end with status 'stopped_for_clearance'."""
+    safety_margin_m: float = 0.05
+    """The certified clearance the safety monitor asks of each predicted motion [m]: room
+    for what its model gets wrong (the estimated trailer length, measurement noise), as the
+    prediction is exact only for the model."""
     replan: str = "cusps"
     """'cusps': at each cusp of a manoeuvre with legs, standing still, re-plan the
     remaining legs from the measured state with the estimated trailer length (when the run
@@ -344,6 +348,7 @@ class TrackerSettings:
     def _check_clearance_keys(self, owner: str) -> None:
         _finite(owner, "clearance_allowance_m", self.clearance_allowance_m, minimum=0.0)
         _finite(owner, "clearance_penalty", self.clearance_penalty, minimum=0.0, strict=True)
+        _finite(owner, "safety_margin_m", self.safety_margin_m, minimum=0.0)
         n = self.clearance_pieces
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ValueError(f"{owner}.clearance_pieces must be an integer >= 0, got {n!r}")

@@ -63,6 +63,12 @@ class Noise:
         return np.array([self.position_m, self.position_m, h, h, math.radians(self.steer_deg)])
 
 
+SUBSAMPLES = 4
+"""True states a step reports at equal spacing (:attr:`Plant.last_substates`): CVODES stops at
+each, so a certificate of the driven motion gets samples a quarter of a step apart."""
+_GRID = [k / SUBSAMPLES for k in range(1, SUBSAMPLES + 1)]
+
+
 def _build_integrator(rtol: float, atol: float) -> ca.Function:
     # Time is scaled to [0, 1] so the step length is a parameter: one integrator for every dt.
     x = ca.SX.sym("x", NX)
@@ -71,7 +77,7 @@ def _build_integrator(rtol: float, atol: float) -> ca.Function:
     dt = ca.SX.sym("dt")
     ode = dt * dynamics(x, u, lengths)
     return ca.integrator("plant", "cvodes", {"x": x, "p": ca.vertcat(u, lengths, dt), "ode": ode},
-                         0.0, 1.0, {"abstol": atol, "reltol": rtol})
+                         0.0, _GRID, {"abstol": atol, "reltol": rtol})
 
 
 def _build_lagged(rtol: float, atol: float) -> ca.Function:
@@ -84,7 +90,7 @@ def _build_lagged(rtol: float, atol: float) -> ca.Function:
     ode = dt * ca.vertcat(dynamics(x[:NX], ca.vertcat(u[0], rate), lengths), u[1])
     return ca.integrator("plant_lag", "cvodes",
                          {"x": x, "p": ca.vertcat(u, lengths, dt, tau), "ode": ode},
-                         0.0, 1.0, {"abstol": atol, "reltol": rtol})
+                         0.0, _GRID, {"abstol": atol, "reltol": rtol})
 
 
 class Plant:
@@ -126,6 +132,9 @@ class Plant:
         self._acting = np.zeros(NU)  # the command the actuators follow now
         self.last_speed_bound = 0.0
         """max |v| the actuators applied over the last step (with a delay: older commands)."""
+        self.last_substates: np.ndarray | None = None
+        """(SUBSAMPLES, 5) true states at equal spacing over the last step, its end last
+        (None when a delayed command arrived within the step and split it unevenly)."""
         self._rng = np.random.default_rng(seed)
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.size != NX or not np.all(np.isfinite(x0)):
@@ -152,12 +161,13 @@ class Plant:
         if self.input_delay_s == 0.0 and self.steer_lag_s == 0.0:
             applied = self.saturate(u, dt)
             self.last_speed_bound = abs(float(applied[0]))
-            self._advance(applied, dt)
+            self.last_substates = self._advance(applied, dt)
             self.time += dt
             return self.state.copy()
         end = self.time + dt
         self._pending.append((self.time + self.input_delay_s, np.asarray(u, dtype=float)))
         speeds = [abs(float(self._acting[0]))]
+        pieces: list[np.ndarray] = []
         while self.time < end - 1e-12:
             while self._pending and self._pending[0][0] <= self.time + 1e-12:
                 self._acting = self._pending.pop(0)[1]
@@ -165,21 +175,25 @@ class Plant:
             h = max(upto - self.time, 1e-12)
             applied = self.saturate(self._acting, h)
             speeds.append(abs(float(applied[0])))
-            self._advance(applied, h)
+            pieces.append(self._advance(applied, h))
             self.time = upto if upto > self.time else self.time + h
         self.last_speed_bound = max(speeds)
+        self.last_substates = pieces[0] if len(pieces) == 1 else None
         return self.state.copy()
 
-    def _advance(self, applied: np.ndarray, h: float) -> None:
-        """Integrate the held input ``applied`` over ``h`` seconds."""
+    def _advance(self, applied: np.ndarray, h: float) -> np.ndarray:
+        """Integrate the held input ``applied`` over ``h`` seconds; the true states at
+        :data:`SUBSAMPLES` equal steps of it, (SUBSAMPLES, 5), the end last."""
         if self.steer_lag_s == 0.0:
             p = np.concatenate([applied, self._lengths, [h]])
-            self.state = np.asarray(self._integrator(x0=self.state, p=p)["xf"]).reshape(-1)
-            return
+            grid = np.asarray(self._integrator(x0=self.state, p=p)["xf"]).T
+            self.state = grid[-1].copy()
+            return grid
         x = np.concatenate([self.state, [self._commanded_steer]])
         p = np.concatenate([applied, self._lengths, [h, self.steer_lag_s]])
-        out = np.asarray(self._integrator(x0=x, p=p)["xf"]).reshape(-1)
-        self.state, self._commanded_steer = out[:NX], float(out[NX])
+        grid = np.asarray(self._integrator(x0=x, p=p)["xf"]).T
+        self.state, self._commanded_steer = grid[-1, :NX].copy(), float(grid[-1, NX])
+        return grid[:, :NX]
 
     def measure(self) -> np.ndarray:
         """The state as the sensors report it (true state plus seeded Gaussian noise)."""

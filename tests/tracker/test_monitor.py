@@ -175,3 +175,20 @@ def test_finer_samples_of_the_same_motion_accept_a_close_pass_the_step_samples_r
     assert fine.substeps == 4 and fine.check(x0, plan, params.lengths) is None
     with pytest.raises(ValueError, match="substeps"):
         SafetyMonitor(params, yard, ACCEL, DT, substeps=0)
+
+
+def test_a_motion_inside_the_margin_is_refused(params: VehicleParams) -> None:
+    # A straight pass beside a post: accepted while the certified distance is above the
+    # monitor's margin, refused (naming the post) once the margin asks for more than it keeps
+    # (one sample a step, as _certified certifies).
+    x0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0])
+    plan = np.tile([V, 0.0], (30, 1))
+    half = max(params.tractor.width_m, params.trailer.width_m) / 2
+    yard = Yard(obstacles=(Obstacle("post", box_polygon(8.0, half + 0.4, 0.0, 0.6, 0.6)),))
+    kept = min(_certified(params, yard, x0, plan), _certified(params, yard, x0, _held(plan)))
+    assert 0.0 < kept < 0.2
+    assert SafetyMonitor(params, yard, ACCEL, DT, substeps=1, margin_m=kept - 0.02).check(
+        x0, plan, params.lengths) is None
+    verdict = SafetyMonitor(params, yard, ACCEL, DT, substeps=1, margin_m=kept + 0.02).check(
+        x0, plan, params.lengths)
+    assert verdict is not None and verdict.report.obstacle == "post"

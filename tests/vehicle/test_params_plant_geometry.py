@@ -13,7 +13,7 @@ from vehicle.geometry import (
     trailer_polygon,
 )
 from vehicle.params import BodyOutline, VehicleParams
-from vehicle.simulate import Mismatch, Noise, Plant
+from vehicle.simulate import SUBSAMPLES, Mismatch, Noise, Plant
 
 PARAMS = VehicleParams()
 
@@ -92,3 +92,16 @@ def test_swept_envelope_covers_every_footprint_and_walls_clear():
     # a truck driving straight up the centre line, trailer entering the slot: 1.8 − 1.275
     inside = np.array([[0.0, y, math.pi / 2, math.pi / 2, 0.0] for y in np.linspace(0, 20, 21)])
     assert min_clearance(swept_envelope(inside, PARAMS), walls) == pytest.approx(0.525, abs=1e-9)
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.3])
+def test_a_step_reports_its_true_states_at_equal_spacing(lag: float) -> None:
+    # The samples within a step are the states a plant stepping a quarter at a time reaches.
+    x0 = [1.0, 2.0, 0.3, 0.2, 0.1]
+    whole, quarters = Plant(VehicleParams(), x0, steer_lag_s=lag), Plant(VehicleParams(), x0,
+                                                                        steer_lag_s=lag)
+    end = whole.step([1.5, 0.05], 0.2)
+    assert whole.last_substates is not None and whole.last_substates.shape == (SUBSAMPLES, 5)
+    expected = [quarters.step([1.5, 0.05], 0.2 / SUBSAMPLES) for _ in range(SUBSAMPLES)]
+    np.testing.assert_allclose(whole.last_substates, np.array(expected), atol=1e-8)
+    np.testing.assert_array_equal(whole.last_substates[-1], end)
