@@ -34,10 +34,6 @@ def _within_targets(record: dict[str, Any], scale: float = 1.0) -> None:
     assert abs(t["final_hitch_deg"]) <= 2.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 20: both runs drive into the stall (the monitor no longer stops them) but fail "
-    "clearance_kept: driven clearance 0.182 m (3.95 m stalls) and 0.197 m (4.3 m), certified "
-    "at one sample a control step, against the 0.20 m required"))
 def test_parked_rigs_beside_wider_stalls_from_the_right(tmp_path: Path) -> None:
     # mirrored start (x > 0, heading 180 + 10), whole rigs parked in the neighbours, stalls
     # between and at the issue's widths (varied through slot.width_m alone)

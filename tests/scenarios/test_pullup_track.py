@@ -15,9 +15,6 @@ from scenarios.cli import main
 from tracker.legs import Leg
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 20: the drive keeps 0.186 m (certified), below the yard's 0.3 m less the 0.1 m "
-    'tracking allowance, so the new clearance_kept check fails (not parked)'))
 def test_track_dock_alley_pullup_parks_through_both_cusps(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     summary_path = tmp_path / "s.json"
