@@ -14,7 +14,8 @@ acceleration limit to rest —
 
 Every motion is certified against the yard between samples
 (:func:`vehicle.clearance.certify_trajectory_clearance`). A step is accepted when the horizon
-and at least one stop candidate keep clear; the clear candidate (the one keeping the most)
+and at least one stop candidate keep clear (certified at least ``margin_m`` from everything);
+the clear candidate (the one keeping the most)
 becomes the stop a later refused step drives, its whole input sequence, steering included.
 A refused step ends the run ``stopped_for_clearance`` naming the obstacle.
 The monitor uses no solver output but the inputs, so a wrong or failed solve cannot pass it.

@@ -277,7 +277,8 @@ class TrackerSettings:
     safety_monitor: bool = True
     """Each step certify the clearance of the predicted horizon (the plan's inputs on the
     model, from the measured state) and of a stop braked from the next state; when either
-    would touch, brake to a stop and end with status 'stopped_for_clearance'."""
+    would come within safety_margin_m, brake to a stop and end with status
+    'stopped_for_clearance'."""
     safety_margin_m: float = 0.05
     """The certified clearance the safety monitor asks of each predicted motion [m]: room
     for what its model gets wrong (the estimated trailer length, measurement noise), as the
