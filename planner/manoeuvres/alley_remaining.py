@@ -41,7 +41,13 @@ from planner.certify.alley_necessary import necessary_failure
 from planner.curves.legs import LegSamples
 from planner.manoeuvres.alley import solve_seed
 from planner.manoeuvres.alley_report import Tried, invalid, result, success_reason
-from planner.manoeuvres.alley_stages import ALLEY_INTERVALS, INFEASIBLE, AlleySetup, setup
+from planner.manoeuvres.alley_stages import (
+    ALLEY_INTERVALS,
+    INFEASIBLE,
+    MARGIN_M,
+    AlleySetup,
+    setup,
+)
 from planner.manoeuvres.frame import TaskFrame
 from planner.ocp.alley_ocp import Seed, remaining_directions
 from planner.ocp.store import Problems
@@ -72,6 +78,8 @@ class WarmLeg:
 
 
 _SIGN = {"forward": 1.0, "reverse": -1.0}
+_RELIEVED = ("from the planned legs, nor again with the nodes keeping the clearance alone (no "
+             "margin over it)")
 _Z_SEED = 0.99
 """|z| = |k|·R_min of the seed's nodes at most (the OCP's bound is just below 1)."""
 
@@ -190,10 +198,22 @@ def plan_remaining(task: PlanTask, legs: Sequence[PlannedLeg], problems: Problem
     # succeeds depends on how the problem is written down (the order of its constraints), and
     # a re-plan is warm from the plan's own legs, which are in the map
     su = setup(task, settings, problems, frame_free=False)
-    return _report(su, solve_seed(su, remaining_seed(su, legs)), t0)
+    seed = remaining_seed(su, legs)
+    tried = solve_seed(su, seed)
+    if tried.best is None and tried.infeasible:
+        # the planned leg keeps exactly clearance + MARGIN_M at the nodes where it passes the
+        # stall's neighbours, with its curvature on the bound: from (near) its own cusp that
+        # leaves the one-leg OCP no interior. Asked at the nodes for the clearance alone, it
+        # has room; the certificate (unchanged) judges the motion and a shortfall raises the
+        # margin again (tighten)
+        again = solve_seed(replace(su, clearance=su.clearance - MARGIN_M), seed)
+        tried = replace(again, iterations=tried.iterations + again.iterations)
+        return _report(su, tried, t0, _RELIEVED)
+    return _report(su, tried, t0)
 
 
-def _report(su: AlleySetup, tried: Tried, t0: float) -> PlanResult:
+def _report(su: AlleySetup, tried: Tried, t0: float, how: str = "from the planned legs"
+            ) -> PlanResult:
     """The remaining legs' result: certified, certified short, or why nothing solved."""
     task, settings = su.world, su.settings
     if tried.best is not None:
@@ -210,7 +230,7 @@ def _report(su: AlleySetup, tried: Tried, t0: float) -> PlanResult:
     last = tried.last
     status_ipopt = last.return_status if last is not None else "not_solved"
     infeasible = status_ipopt in INFEASIBLE
-    text = (f"The remaining legs from the cusp did not solve from the planned legs "
+    text = (f"The remaining legs from the cusp did not solve {how} "
             f"({status_ipopt}; constraints kept from {', '.join(tried.kept) or 'nothing'}): "
             + ("IPOPT finds them locally infeasible (a local solver's verdict, not a proof)."
                if infeasible else "the OCP stopped without a solution."))

@@ -176,12 +176,17 @@ def init_lines(corners: np.ndarray, polys: np.ndarray) -> np.ndarray:
     return np.stack([phi, 0.5 * (lo + hi)], axis=-1)
 
 
-def best_lines(corners: np.ndarray, polys: np.ndarray) -> np.ndarray:
+def best_lines(corners: np.ndarray, polys: np.ndarray, req: float = 0.0) -> np.ndarray:
     """Lines (N, 2, K, 2) (angle, offset) for a seed that is a solution (a plan's legs): the
     best separating axis from each piece to each body
-    (:func:`vehicle.separation.separating_lines`), midway between them. The centroid
-    direction of :func:`init_lines` is no separating axis for a trailer deep in a stall
-    between long neighbours, and from such lines IPOPT does not find the plan again."""
+    (:func:`vehicle.separation.separating_lines`), placed in the gap so that both the body's
+    rows (which keep ``req`` beyond the line) and the piece's hold: ``(gap − req) / 2`` from
+    the piece, on its support where the gap is short of ``req``. The centroid direction of
+    :func:`init_lines` is no separating axis for a trailer deep in a stall between long
+    neighbours, and from such lines IPOPT does not find the plan again; a line midway in
+    the gap puts every body row of a solution that keeps exactly ``req`` (its active
+    clearance rows) ``req / 2`` short, so the warm start is infeasible where the plan is
+    not."""
     sep = separating_lines(corners, polys)
     phi = np.arctan2(sep.normal[..., 1], sep.normal[..., 0])
-    return np.stack([phi, sep.support + 0.5 * sep.gap], axis=-1)
+    return np.stack([phi, sep.support + 0.5 * np.maximum(sep.gap - req, 0.0)], axis=-1)

@@ -242,12 +242,15 @@ def solve(su: AlleySetup, bounds: Bounds, at: Attempt, ocp: AlleyOcp, w: np.ndar
                      0.8 * math.radians(su.settings.end_hitch_deg), bounds.z_max, bounds.u_max)
 
 
-def pack(su: AlleySetup, ocp: AlleyOcp, sd: Seed, polys: list[np.ndarray]) -> np.ndarray:
+def pack(su: AlleySetup, ocp: AlleyOcp, sd: Seed, polys: list[np.ndarray],
+         req: float = 0.0) -> np.ndarray:
     """The decision vector at ``sd`` with fresh separating lines for its nodes (the best
-    separating axes when ``sd`` is a solution already)."""
-    lines_at = best_lines if sd.solved else init_lines
-    lines = [lines_at(body_corners(node_states(x, d), su.v)[1:], pg)
-             for x, d, pg in zip(sd.nodes, sd.directions, polys, strict=True)]
+    separating axes, the bodies ``req`` beyond them where the gap allows, when ``sd`` is a
+    solution already)."""
+    corners = [body_corners(node_states(x, d), su.v)[1:]
+               for x, d in zip(sd.nodes, sd.directions, strict=True)]
+    lines = ([best_lines(c, pg, req) for c, pg in zip(corners, polys, strict=True)]
+             if sd.solved else [init_lines(c, pg) for c, pg in zip(corners, polys, strict=True)])
     return ocp.pack(sd.nodes, sd.inputs, sd.lengths, lines)
 
 
@@ -295,7 +298,7 @@ def warm_start(su: AlleySetup, at: Attempt, bounds: Bounds, start: Seed, prev: W
         start = Seed(nodes, inputs, lengths, at.seed.directions, "warm", at.seed.solved)
     if any(u.size != ocp.n for u in start.inputs):  # a seed, or the last build, on another grid
         start = resampled(start, ocp.n, "warm")
-    return Warm(ocp, polys, pack(su, ocp, start, polys))
+    return Warm(ocp, polys, pack(su, ocp, start, polys, su.clearance + bounds.margin))
 
 
 def fine(su: AlleySetup, at: Attempt, bounds: Bounds, warm: Warm) -> AlleySolution:

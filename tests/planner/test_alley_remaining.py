@@ -29,13 +29,6 @@ def _task() -> PlanTask:
                     min_radius_m=15.0)
 
 
-ILL_CONDITIONED = pytest.mark.xfail(strict=True, reason=(
-    "issue 20: the one-leg re-plan from a solved warm start on the curvature bound is badly "
-    "conditioned; since the search seeds this dock first its plan differs in the 13th digit "
-    "(86.83685405495623 m against 86.83685405494722 m) and IPOPT reports the remaining leg "
-    "locally infeasible (68 iterations)"))
-
-
 @pytest.fixture(scope="module")
 def planned() -> tuple[Planner, PlanTask, PlanResult]:
     planner = Planner(SETTINGS)
@@ -64,7 +57,6 @@ def test_one_reverse_leg_remains_but_a_whole_dock_has_two() -> None:
         remaining_directions(0)
 
 
-@ILL_CONDITIONED
 def test_from_the_planned_cusp_the_planned_reverse_leg_comes_back_certified(
         planned: tuple[Planner, PlanTask, PlanResult]) -> None:
     planner, task, result = planned
@@ -79,7 +71,6 @@ def test_from_the_planned_cusp_the_planned_reverse_leg_comes_back_certified(
     assert planner.built["AlleyOcp"] <= built["AlleyOcp"] + 1  # one new build: the one-leg OCP
 
 
-@ILL_CONDITIONED
 def test_the_legs_as_a_tracker_holds_them_are_the_same_warm_start(
         planned: tuple[Planner, PlanTask, PlanResult]) -> None:
     planner, task, result = planned
@@ -122,7 +113,6 @@ def test_remaining_legs_need_the_alley_dock_settings(
     assert bad.status == "invalid_task" and "alley dock only" in bad.reason
 
 
-@ILL_CONDITIONED
 def test_one_leg_certificate_has_no_cusp(planned: tuple[Planner, PlanTask, PlanResult]) -> None:
     """The certificate of a single leg: no cusp steering to compare (it is 0), the rest as for
     a whole dock."""

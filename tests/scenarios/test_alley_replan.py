@@ -18,10 +18,6 @@ from scenarios.spec.loader import load
 from tracker.replan import REPLAN_ACCEPTED, ReplanRequest
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 20: the one-leg re-plan from a solved warm start on the curvature bound is badly "
-    "conditioned; with the search seeding dock-alley first its plan differs in the last digits "
-    "and IPOPT reports the remaining leg locally infeasible (the run keeps the old legs)"))
 def test_the_replanner_gives_back_the_reverse_leg_at_the_planned_cusp() -> None:
     scenario = load("dock-alley")
     result = plan_scenario(scenario)
