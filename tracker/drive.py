@@ -200,7 +200,8 @@ class Drive:
 
     def stop_for_clearance(self) -> None:
         """Drive the stop the monitor certified last (its inputs after the first: braking,
-        steering as that candidate does), then brake on until at rest."""
+        steering as that candidate does), then brake on until at rest. Also the stop after
+        too many solver failures: the last certified motion is the one known to keep clear."""
         stop = np.zeros((0, 2)) if self.monitor is None else self.monitor.stop
         for u in stop:
             if abs(self.v_prev) <= self.settings.standstill_mps or self.out_of_time():

@@ -106,7 +106,7 @@ class TrackedPhase:
                 reason = (f"{sr.consecutive_failures} consecutive solver failures in phase "
                           f"{self.name!r} at t={d.t:.1f} s (last status: {sr.status}); "
                           f"truck stopped")
-                d.brake()
+                d.stop_for_clearance()  # no new solution: the stop the last check certified
                 return Outcome("stopped_after_failures", reason)
             if d.monitor is not None and (verdict := d.monitor.check(
                     d.x_meas, sr.inputs, d.lengths, d.pending(),

@@ -9,9 +9,11 @@ import pytest
 
 import tracker.drive
 from tests.tracker.conftest import start_state, straight_path
+from tracker.backends import BackendResult
 from tracker.closed_loop import run
 from tracker.monitor import SafetyMonitor
 from tracker.nmpc import NmpcTracker
+from tracker.paths import clothoid_path
 from tracker.reference import Reference, Slot
 from tracker.settings import TrackerSettings
 from vehicle.clearance import certify_trajectory_clearance
@@ -101,19 +103,25 @@ def test_a_stop_no_candidate_can_make_is_refused_and_names_the_obstacle(
     assert verdict is not None and verdict.motion == "horizon"
 
 
-@pytest.mark.parametrize("lag", [0.0, 0.3])
-def test_a_refused_step_drives_the_stop_certified_the_step_before_and_never_touches(
-        params: VehicleParams, monkeypatch: pytest.MonkeyPatch, lag: float) -> None:
-    certified: list[np.ndarray] = []
+@pytest.fixture
+def certified(monkeypatch: pytest.MonkeyPatch) -> list[np.ndarray]:
+    """The stop each accepted step of the runs' monitors certified, in order."""
+    stops: list[np.ndarray] = []
 
     class Recording(SafetyMonitor):
         def check(self, *args, **kwargs):  # type: ignore[no-untyped-def]
             verdict = super().check(*args, **kwargs)
             if verdict is None:
-                certified.append(self.stop.copy())
+                stops.append(self.stop.copy())
             return verdict
 
     monkeypatch.setattr(tracker.drive, "SafetyMonitor", Recording)
+    return stops
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.3])
+def test_a_refused_step_drives_the_stop_certified_the_step_before_and_never_touches(
+        params: VehicleParams, certified: list[np.ndarray], lag: float) -> None:
     # The NMPC keeps no distance (no lines) from a post on the approach: the monitor stops it.
     settings = TrackerSettings(solver="rti", straighten_max_distance_m=6.0, clearance_pieces=0)
     path = straight_path(0.3, 20.0, 92.0, 12.0)
@@ -192,3 +200,39 @@ def test_a_motion_inside_the_margin_is_refused(params: VehicleParams) -> None:
     verdict = SafetyMonitor(params, yard, ACCEL, DT, substeps=1, margin_m=kept + 0.02).check(
         x0, plan, params.lengths)
     assert verdict is not None and verdict.report.obstacle == "post"
+
+
+def test_after_too_many_solver_failures_the_truck_drives_the_stop_certified_last(
+        params: VehicleParams, certified: list[np.ndarray],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    settings = TrackerSettings(solver="rti", clearance_pieces=0)
+    path = clothoid_path(start=(-10.0, 10.0, 30.0))  # the solver dies in the first turn
+    post = Obstacle("post", box_polygon(30.0, 0.0, 0.0, 0.6, 0.6))  # far aside: never refused
+    ref = Reference(path, Slot(0.0, 0.0, 90.0, 3.6, 16.0), params, settings,
+                    yard=Yard(obstacles=(post,)))
+    nmpc = NmpcTracker(params, settings)
+    real, calls = nmpc.backend, {"n": 0}
+
+    class Dying:
+        def solve(self, *args: object) -> BackendResult:
+            calls["n"] += 1
+            if calls["n"] >= 30:  # at speed by then
+                guess = nmpc.formulation.warm_start(*args)
+                return BackendResult(guess, False, "Infeasible_Problem_Detected", 7, guess)
+            return real.solve(*args)
+
+        def reset(self) -> None:
+            real.reset()
+
+    monkeypatch.setattr(nmpc, "backend", Dying())
+    result = run(ref, nmpc, Plant(params, start_state(path)))
+    assert result.status == "stopped_after_failures"
+    braking = np.flatnonzero(result.phase == "braking")
+    assert braking.size > 0 and braking[-1] == len(result.phase) - 1
+    driven, stop = result.inputs[braking[0]:], certified[-1]
+    # The stop the last accepted step certified (it steers on round the turn), not a
+    # held-wheel brake of its own.
+    n = min(len(driven), len(stop))
+    assert n >= 2 and np.abs(stop[1:n, 1]).max() > 1e-3
+    np.testing.assert_allclose(driven[:n], stop[:n], atol=1e-9)
+    assert abs(result.inputs[-1, 0]) <= settings.standstill_mps
