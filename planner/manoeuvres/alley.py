@@ -113,7 +113,8 @@ from planner.search import SearchResult, SearchSettings, search_alley
 from planner.settings import PlanSettings, PlanTask
 
 __all__ = ["ALLEY_INTERVALS", "END_POS_TOL_M", "PRUNE_M", "SEED_SOURCES", "AlleyEnd",
-           "SeedSource", "alley_end_errors", "hand_seeds", "plan_alley", "solve_seed"]
+           "SeedSource", "alley_end_errors", "hand_seeds", "plan_alley", "solve_attempt",
+           "solve_seed"]
 
 PER_LEG_PIECES = True
 """With one cusp each leg's OCP constrains the pieces near that leg's seed (False: every leg
@@ -385,6 +386,12 @@ def _fewer_legs(su: AlleySetup, tried: Tried) -> Tried | None:
         return None
     fewer = _solve_seed(su, grouped_seed(sol, groups, ALLEY_INTERVALS), Tried(len(groups)))
     return fewer if fewer.certified else None
+
+
+def solve_attempt(su: AlleySetup, at: Attempt) -> Tried:
+    """The rounds of fine solve, certify, tighten from an attempt whose bounds the caller set
+    (:mod:`planner.manoeuvres.alley_remaining`: a solved seed, so no coarse solve)."""
+    return _rounds(su, at, at.seed, Tried(len(at.seed.directions)))
 
 
 def solve_seed(su: AlleySetup, sd: Seed) -> Tried:

@@ -39,13 +39,15 @@ import numpy as np
 
 from planner.certify.alley_necessary import necessary_failure
 from planner.curves.legs import LegSamples
-from planner.manoeuvres.alley import solve_seed
+from planner.manoeuvres.alley import solve_attempt
 from planner.manoeuvres.alley_report import Tried, invalid, result, success_reason
 from planner.manoeuvres.alley_stages import (
     ALLEY_INTERVALS,
     INFEASIBLE,
     MARGIN_M,
     AlleySetup,
+    Attempt,
+    attempt,
     setup,
 )
 from planner.manoeuvres.frame import TaskFrame
@@ -54,7 +56,8 @@ from planner.ocp.store import Problems
 from planner.result import PlanResult, PlanStatus
 from planner.settings import PlanTask
 
-__all__ = ["PlannedLeg", "WarmLeg", "plan_remaining", "remaining_seed"]
+__all__ = ["Z_REPLAN_MARGIN", "PlannedLeg", "WarmLeg", "plan_remaining", "relieved",
+           "remaining_seed"]
 
 
 class PlannedLeg(Protocol):
@@ -80,6 +83,9 @@ class WarmLeg:
 _SIGN = {"forward": 1.0, "reverse": -1.0}
 _RELIEVED = ("from the planned legs, nor again with the nodes keeping the clearance alone (no "
              "margin over it)")
+Z_REPLAN_MARGIN = 2e-5
+"""How far under 1/R_min the re-plan's OCP keeps the curvature at its nodes (the whole plan
+keeps ``alley_stages`` ' larger margin, and its arcs sit on that bound)."""
 _Z_SEED = 0.99
 """|z| = |k|·R_min of the seed's nodes at most (the OCP's bound is just below 1)."""
 
@@ -199,17 +205,29 @@ def plan_remaining(task: PlanTask, legs: Sequence[PlannedLeg], problems: Problem
     # a re-plan is warm from the plan's own legs, which are in the map
     su = setup(task, settings, problems, frame_free=False)
     seed = remaining_seed(su, legs)
-    tried = solve_seed(su, seed)
+    tried = solve_attempt(su, relieved(su, seed, MARGIN_M))
     if tried.best is None and tried.infeasible:
-        # the planned leg keeps exactly clearance + MARGIN_M at the nodes where it passes the
-        # stall's neighbours, with its curvature on the bound: from (near) its own cusp that
-        # leaves the one-leg OCP no interior. Asked at the nodes for the clearance alone, it
-        # has room; the certificate (unchanged) judges the motion and a shortfall raises the
-        # margin again (tighten)
-        again = solve_seed(replace(su, clearance=su.clearance - MARGIN_M), seed)
+        again = solve_attempt(su, relieved(su, seed, 0.0))
         tried = replace(again, iterations=tried.iterations + again.iterations)
         return _report(su, tried, t0, _RELIEVED)
     return _report(su, tried, t0)
+
+
+def relieved(su: AlleySetup, seed: Seed, margin: float) -> Attempt:
+    """The attempt from the planned legs with the OCP's own margins under the certified bounds
+    relieved: the curvature up to ``1 − Z_REPLAN_MARGIN`` (times 1/R_min), the clearance plus
+    ``margin`` at the nodes.
+
+    Why: the whole plan is length-optimal, so its remaining leg turns at the OCP's curvature
+    bound and keeps exactly clearance + margin where it passes the stall's neighbours; from
+    its own cusp the one-leg OCP with those bounds has (nearly) only the planned leg itself as
+    a feasible point, and whether IPOPT finds it turns on the last bits of the plan. The
+    certificates are unchanged (R >= R_min, the clearance along the whole motion); a chain
+    that overshoots is tightened and re-solved as in a whole plan. Every leg carries every
+    leg's pieces (a re-plan stays near the planned legs), so no restart drops these bounds.
+    """
+    at = attempt(su, seed, union=True)
+    return replace(at, bounds=replace(at.bounds, margin=margin, z_max=1.0 - Z_REPLAN_MARGIN))
 
 
 def _report(su: AlleySetup, tried: Tried, t0: float, how: str = "from the planned legs"

@@ -122,3 +122,58 @@ def test_one_leg_certificate_has_no_cusp(planned: tuple[Planner, PlanTask, PlanR
     assert again.violations["cusp_steering"] == 0.0
     assert again.violations["end_position"] <= 0.01
     assert all(np.isfinite(v) for v in again.violations.values())
+
+
+def _moved(task: PlanTask, dx: float, dy: float, heading_deg: float, hitch_deg: float,
+           trailer_scale: float) -> PlanTask:
+    """``task`` (from the planned cusp) with the truck a little off it and another trailer."""
+    assert task.vehicle is not None
+    vehicle = dataclasses.replace(
+        task.vehicle, trailer_wheelbase_m=trailer_scale * task.vehicle.trailer_wheelbase_m)
+    return dataclasses.replace(
+        task, start_xy=(task.start_xy[0] + dx, task.start_xy[1] + dy),
+        start_heading_rad=task.start_heading_rad + math.radians(heading_deg),
+        start_hitch_rad=task.start_hitch_rad + math.radians(hitch_deg), vehicle=vehicle)
+
+
+@pytest.mark.parametrize("off", [
+    (0.014, -0.023, -0.20, -0.43, 0.911),  # a shorter trailer, the truck a few cm off
+    (0.031, 0.031, -0.50, -0.17, 0.918),
+    (0.020, 0.011, -0.03, -0.20, 1.0),  # the plan's trailer: only the relieved re-solve docks
+])
+def test_from_a_cusp_a_little_off_the_plan_the_reverse_leg_is_certified_from_there(
+        planned: tuple[Planner, PlanTask, PlanResult], off: tuple[float, ...]) -> None:
+    planner, task, result = planned
+    moved = _moved(_at_cusp(task, result, VEHICLE), *off)
+    again = planner.plan_remaining(moved, result.legs[1:])
+    assert again.success, again.reason
+    (leg,) = again.legs
+    assert leg.direction == "reverse"
+    start = leg.samples
+    assert math.hypot(start.x_m[0] - moved.start_xy[0], start.y_m[0] - moved.start_xy[1]) < 1e-6
+    assert abs(math.remainder(start.tractor_heading_rad[0] - moved.start_heading_rad,
+                              2 * math.pi)) < 1e-6
+    # the trailer axle stops where the plan's did and the rig ends straight: the tractor ends
+    # the trailer's change of length from the planned end
+    assert moved.vehicle is not None
+    moved_by = math.hypot(start.x_m[-1] - result.legs[1].samples.x_m[-1],
+                          start.y_m[-1] - result.legs[1].samples.y_m[-1])
+    assert moved_by == pytest.approx(
+        abs(moved.vehicle.trailer_wheelbase_m - VEHICLE.trailer_wheelbase_m), abs=0.05)
+    assert again.clearance_m >= 0.3  # the certificate's, along the whole motion
+    assert again.violations["end_position"] <= 0.01
+
+
+def test_a_cusp_one_reverse_leg_cannot_dock_from_is_a_status_with_both_attempts(
+        planned: tuple[Planner, PlanTask, PlanResult]) -> None:
+    """A 10 % longer trailer from the planned cusp: the plan's reverse leg turns at R_min, so
+    one reverse leg cannot bring the longer trailer into the stall (without obstacles
+    neither); the re-plan says so and gives no legs (the caller keeps the old ones)."""
+    planner, task, result = planned
+    longer = _moved(_at_cusp(task, result, VEHICLE), 0.0, 0.0, 0.0, 0.0, 1.1)
+    for cusp in (longer, dataclasses.replace(longer, yard=None)):
+        again = planner.plan_remaining(cusp, result.legs[1:])
+        assert not again.success and again.status in ("infeasible", "solver_failed")
+        assert not again.legs and again.reason
+    assert "nor again with the nodes keeping the clearance alone" in planner.plan_remaining(
+        longer, result.legs[1:]).reason
