@@ -12,12 +12,16 @@ reverse, forward, reverse). :func:`plan_remaining` re-plans those legs, and only
    equal arc length, inputs from the change of z. Their directions must be the last legs of
    an alley dock (alternating, ending reversing:
    :func:`~planner.ocp.alley_ocp.remaining_directions`), else the task is ``invalid_task``.
-2. The same stages as a whole plan (:func:`planner.manoeuvres.alley.solve_seed`) but the
+2. The same stages as a whole plan (:func:`planner.manoeuvres.alley.solve_attempt`) but the
    coarse solve (the seed is a solution on the fine grid already: ``Seed.solved``): the fine
    OCP, the certificate (:func:`planner.certify.alley.certify_chains`: each
    leg a certified G2 chain, the trailer integrated from the start's hitch, hitch and
    clearance certified over the whole remaining motion, the end against the slot), tightening
-   and re-solving.
+   and re-solving. The OCP's own margins under the certified bounds are relieved
+   (:func:`relieved`: the plan's remaining leg sits on them, which leaves a one-leg OCP with
+   those bounds no interior), and a solve IPOPT finds infeasible is tried once more with the
+   nodes keeping the clearance alone; the separating lines start with the bodies the
+   clearance beyond them (:func:`planner.manoeuvres.alley_seed.best_lines`).
 3. A normal :class:`~planner.result.PlanResult` with the remaining legs; ``success`` only when
    certified. No other number of legs is tried: a re-plan that needs more legs is a failure
    with its reason (the caller keeps the old legs).
