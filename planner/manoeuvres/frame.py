@@ -45,14 +45,6 @@ transform's rounding, far below anything a truck can tell."""
 KEY_TOL = 1e-9
 """Dimensionless keys (heading, hitch, κ·R_min, normalised moments) this close to zero are
 zero."""
-SNAP_PER_M = 1e9
-"""Canonical coordinates are rounded to the grid 1 / this (m): copies of a yard, whose map
-transforms round differently in the last bits, then give the *same* canonical task bit for
-bit, and a coordinate typed in decimals is a fixed point of the rounding (the nearest double
-to k·10⁻⁹ is what k / 10⁹ gives, both exact doubles). Far below the poses' verification
-tolerance."""
-SNAP_PER_RAD = 1e10
-"""Canonical headings are rounded to the grid 1 / this (rad), for the same reason."""
 HEADING_CENTRE_RAD = 0.5
 """Canonical headings are wrapped to (c − π, c + π] about this: the branch cut (−151°) lies
 away from the headings yards are laid out in (along and across the slot), where rounding would
@@ -225,41 +217,19 @@ def canonical(task: PlanTask) -> tuple[PlanTask, TaskFrame]:
 
     The canonical slot is exactly ``Slot(0, 0, SLOT_HEADING_DEG, width, depth)``: the same
     bits for every copy of the yard; the obstacles come in canonical order (:func:`_place`),
-    each with its name, and every polygon from its lowest vertex (:func:`_from_lowest`);
-    poses and vertices on the grids :data:`SNAP_PER_M` and :data:`SNAP_PER_RAD`, so that copies
-    give the same bits everywhere (the certificates run on the map's own yard all the same).
+    each with its name, and every polygon from its lowest vertex (:func:`_from_lowest`).
     """
     assert task.slot is not None
     frame = canonical_frame(task)
     slot = replace(task.slot, x_m=0.0, y_m=0.0, heading_deg=SLOT_HEADING_DEG)
-    local = _snapped_poses(frame.task_to_local(task, slot))
+    local = frame.task_to_local(task, slot)
     yard = local.yard
     if yard is not None:
-        obstacles = sorted((Obstacle(o.name, _from_lowest(_snap(o.polygon, SNAP_PER_M)))
-                            for o in yard.obstacles), key=_place)
-        boundary = (None if yard.boundary is None
-                    else _from_lowest(_snap(yard.boundary, SNAP_PER_M)))
+        obstacles = sorted((Obstacle(o.name, _from_lowest(o.polygon)) for o in yard.obstacles),
+                           key=_place)
+        boundary = None if yard.boundary is None else _from_lowest(yard.boundary)
         local = replace(local, yard=Yard(tuple(obstacles), boundary, yard.clearance_m))
     return local, frame
-
-
-def _snapped_poses(task: PlanTask) -> PlanTask:
-    """``task`` with its start and goal poses on the grids :data:`SNAP_PER_M` and
-    :data:`SNAP_PER_RAD`."""
-    def xy(p: tuple[float, float]) -> tuple[float, float]:
-        return _pair(_snap(np.asarray(p), SNAP_PER_M))
-
-    def heading(h: float) -> float:
-        return float(_snap(np.asarray(h), SNAP_PER_RAD))
-
-    return replace(task, start_xy=xy(task.start_xy), goal_xy=xy(task.goal_xy),
-                   start_heading_rad=heading(task.start_heading_rad),
-                   goal_heading_rad=heading(task.goal_heading_rad))
-
-
-def _snap(values: np.ndarray, per_unit: float) -> np.ndarray:
-    """``values`` on the decimal grid 1 / ``per_unit`` (:data:`SNAP_PER_M`); −0 becomes 0."""
-    return np.round(np.asarray(values, dtype=float) * per_unit) / per_unit + 0.0
 
 
 def _from_lowest(polygon: np.ndarray) -> np.ndarray:

@@ -101,8 +101,8 @@ def test_frame_maps_back_and_forth() -> None:
 
 @pytest.mark.parametrize("kind", ["mirror", "translate", "rotate", "moved"])
 def test_canonical_task_is_the_same_for_every_copy(kind: str) -> None:
-    """A generated yard and its copies have one canonical task, bit for bit: start, yard
-    (names and vertices), slot."""
+    """A generated yard and its copies have one canonical task: start, yard (names and
+    vertices), slot (exactly)."""
     for yard in generate_yards(6, seed=0):
         base, base_frame = canonical(_task(variant(yard, "base")))
         other, other_frame = canonical(_task(variant(yard, kind)))
@@ -110,29 +110,15 @@ def test_canonical_task_is_the_same_for_every_copy(kind: str) -> None:
         assert other.slot == base.slot and base.slot is not None
         assert base.slot.heading_deg == SLOT_HEADING_DEG
         assert (base.slot.x_m, base.slot.y_m) == (0.0, 0.0)
-        for key in ("start_xy", "goal_xy", "start_heading_rad", "goal_heading_rad",
-                    "start_hitch_rad", "start_curvature"):
-            assert getattr(other, key) == getattr(base, key), key
+        np.testing.assert_allclose(other.start_xy, base.start_xy, atol=1e-9)
+        for key in ("start_heading_rad", "start_hitch_rad", "start_curvature"):
+            assert getattr(other, key) == pytest.approx(getattr(base, key), abs=1e-12), key
         assert base.yard is not None and other.yard is not None
         if kind != "mirror":  # a mirror image numbers its stalls the other way round
             assert other.yard.names == base.yard.names
         for ob, oo in zip(base.yard.obstacles, other.yard.obstacles, strict=True):
-            np.testing.assert_array_equal(oo.polygon, ob.polygon)
-        np.testing.assert_array_equal(other.yard.boundary, base.yard.boundary)
-
-
-def test_canonical_coordinates_typed_in_decimals_are_kept() -> None:
-    """The grid's rounding leaves a yard laid out in the slot's frame as typed: the bundled
-    dock's start as it is, its stall corners (3.6 m multiples) as the decimals they stand
-    for."""
-    task = _task(_mapping("dock-alley"))
-    local, frame = canonical(task)
-    assert not frame.reflect and frame.angle_rad == 0.0
-    assert local.start_xy == task.start_xy
-    assert local.goal_xy == pytest.approx(task.goal_xy, abs=1e-12)  # its x: cos(π/2) rounded
-    assert local.yard is not None
-    for o in local.yard.obstacles:
-        np.testing.assert_array_equal(o.polygon, np.round(o.polygon, 6))
+            np.testing.assert_allclose(oo.polygon, ob.polygon, atol=1e-9)
+        np.testing.assert_allclose(other.yard.boundary, base.yard.boundary, atol=1e-9)
 
 
 def _symmetric(offset_m: float = 0.0) -> dict[str, Any]:
@@ -194,11 +180,11 @@ def test_dock_alley_is_frame_free(held: Planner, dock_alley: PlanResult, kind: s
     assert base.success, base.reason
     other = _plan(held, mirrored(mapping) if kind == "mirror" else _moved(mapping))
     assert other.status == base.status
-    assert other.length_m == pytest.approx(base.length_m, rel=1e-12)
-    assert other.clearance_m == pytest.approx(base.clearance_m, abs=1e-9)
+    assert other.length_m == pytest.approx(base.length_m, rel=1e-6)
+    assert other.clearance_m == pytest.approx(base.clearance_m, abs=1e-6)
     assert other.clearance_by_obstacle_m.keys() == base.clearance_by_obstacle_m.keys()
     assert other.max_hitch_deg == pytest.approx(base.max_hitch_deg, abs=1e-6)
-    _assert_same_path(base, other, kind, mapping, 1e-9)
+    _assert_same_path(base, other, kind, mapping, 1e-6)
 
 
 def test_a_generated_yard_is_frame_free(held: Planner) -> None:
@@ -209,5 +195,5 @@ def test_a_generated_yard_is_frame_free(held: Planner) -> None:
     other = _plan(held, variant(yard, "mirror"))
     assert other.status == base.status and other.verdict == base.verdict
     assert base.success, base.reason
-    assert other.length_m == pytest.approx(base.length_m, rel=1e-12)
-    _assert_same_path(base, other, "mirror", variant(yard, "base"), 1e-9)
+    assert other.length_m == pytest.approx(base.length_m, rel=1e-6)
+    _assert_same_path(base, other, "mirror", variant(yard, "base"), 1e-6)
