@@ -113,8 +113,7 @@ from planner.search import SearchResult, SearchSettings, search_alley
 from planner.settings import PlanSettings, PlanTask
 
 __all__ = ["ALLEY_INTERVALS", "END_POS_TOL_M", "PRUNE_M", "SEED_SOURCES", "AlleyEnd",
-           "SeedSource", "alley_end_errors", "hand_seeds", "plan_alley", "solve_attempt",
-           "solve_seed"]
+           "SeedSource", "alley_end_errors", "hand_seeds", "plan_alley", "solve_attempt"]
 
 PER_LEG_PIECES = True
 """With one cusp each leg's OCP constrains the pieces near that leg's seed (False: every leg
@@ -393,8 +392,3 @@ def solve_attempt(su: AlleySetup, at: Attempt) -> Tried:
     (:mod:`planner.manoeuvres.alley_remaining`: a solved seed, so no coarse solve)."""
     return _rounds(su, at, at.seed, Tried(len(at.seed.directions)))
 
-
-def solve_seed(su: AlleySetup, sd: Seed) -> Tried:
-    """One seed through the stages (coarse, then rounds of fine solve, certify, tighten), for
-    a caller that brings its own seed (:mod:`planner.manoeuvres.alley_remaining`)."""
-    return _solve_seed(su, sd, Tried(len(sd.directions)))
