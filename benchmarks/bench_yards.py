@@ -30,7 +30,8 @@ each plan is recorded beside it).
 
     python benchmarks/bench_yards.py [--yards N] [--seed S] [--track K] [--base-only]
         [--track-only] [--workers W]
-        [--timeout S] [--moved-every M] [--out DIR] [--json PATH] [--summarise]
+        [--timeout S] [--moved-every M] [--no-distance-map] [--out DIR] [--json PATH]
+        [--summarise]
         [--compare DIR]
 
 ``--summarise`` prints and writes the summary of the records already in ``--out`` (a run cut
@@ -88,12 +89,28 @@ def _plan_record(held: list[Any], scenario: Any) -> dict[str, Any]:
     result = held[0].plan(task)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     legs = result.legs
-    return {"status": result.status, "success": bool(result.success),
+    return {**_search_record(held[0], task, settings), "status": result.status,
+            "success": bool(result.success),
             "length_m": float(sum(leg.length_m for leg in legs)) if result.success else None,
             "legs": "".join("F" if leg.direction == "forward" else "R" for leg in legs),
             "clearance_m": (float(result.clearance_m)
                             if result.success and math.isfinite(result.clearance_m) else None),
             "reason": result.reason, "time_s": wall, "cpu_s": cpu}
+
+
+def _search_record(planner: Any, task: Any, settings: Any) -> dict[str, Any]:
+    """The plan's search alone, after the plan (its funnel and map already held): status,
+    expansions, CPU seconds (not part of the plan's time)."""
+    from planner.manoeuvres import alley
+    from planner.search import search_alley
+
+    if task.yard is None or task.slot is None:
+        return {}
+    cpu = time.process_time()
+    found = search_alley(task, alley.SEARCH_SETTINGS, settings.max_legs - 1,
+                         planner.search_funnels)
+    return {"search_status": found.status + (" proven" if found.proven else ""),
+            "search_expanded": found.expanded, "search_cpu_s": time.process_time() - cpu}
 
 
 def _track_record(mapping: dict[str, Any]) -> dict[str, Any]:
@@ -130,10 +147,16 @@ def _run_job(held: list[Any], kind: str, mapping: dict[str, Any]) -> dict[str, A
                 "reason": f"{type(exc).__name__}: {exc}", "time_s": None}
 
 
-def _worker(conn: Connection) -> None:
+def _worker(conn: Connection, distance_map: bool = True) -> None:
     """A worker process: one held Planner, warmed up on the bundled dock (not timed), then
-    jobs ``(kind, [(key, mapping), ...])`` answered one ``("done", key, record)`` each."""
+    jobs ``(kind, [(key, mapping), ...])`` answered one ``("done", key, record)`` each.
+    ``distance_map`` False: the search without its distance map (``--no-distance-map``)."""
+    from dataclasses import replace
+
+    from planner.manoeuvres import alley
     from scenarios import load
+
+    alley.SEARCH_SETTINGS = replace(alley.SEARCH_SETTINGS, distance_map=distance_map)
 
     held: list[Any] = []
     _plan_record(held, load("dock-alley"))
@@ -197,12 +220,13 @@ class _Pool:
     size: int
     timeouts: dict[str, float]
     warm_up_s: float = 900.0
+    distance_map: bool = True
     workers: list[_Worker] = field(default_factory=list)
 
     def _spawn(self) -> _Worker:
         ctx = mp.get_context("spawn")
         mine, theirs = ctx.Pipe()
-        proc = ctx.Process(target=_worker, args=(theirs,), daemon=True)
+        proc = ctx.Process(target=_worker, args=(theirs, self.distance_map), daemon=True)
         proc.start()
         theirs.close()
         return _Worker(proc, mine, time.perf_counter())
@@ -515,7 +539,8 @@ def run(args: argparse.Namespace) -> tuple[list[dict[str, Any]], dict[str, Any],
               f"{row.get('length_m') or float('nan'):7.2f} m {row.get('time_s') or 0:7.2f} s",
               flush=True)
 
-    pool = _Pool(args.workers, {"plan": args.timeout, "track": args.track_timeout})
+    pool = _Pool(args.workers, {"plan": args.timeout, "track": args.track_timeout},
+                 distance_map=not args.no_distance_map)
     try:
         if args.track_only:  # each tracked case plans its yard itself
             planned = [y.name for y in yards]
@@ -549,6 +574,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--track-only", action="store_true",
                     help="no plan stage: track the first K base yards (each case plans its "
                          "yard; one that does not plan is counted, not driven)")
+    ap.add_argument("--no-distance-map", action="store_true",
+                    help="plan with the search's heuristic without its distance map")
     ap.add_argument("--out", type=Path, default=Path("out/bench_yards"), help="result directory")
     ap.add_argument("--json", type=Path, help="also write the summary here (for run_all)")
     ap.add_argument("--summarise", action="store_true",

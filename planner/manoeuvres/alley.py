@@ -86,7 +86,14 @@ from planner.certify.alley import END_POS_TOL_M, AlleyEnd, alley_end_errors
 from planner.certify.alley_necessary import necessary_failure
 from planner.manoeuvres.alley_chains import certify_solution
 from planner.manoeuvres.alley_fewer import grouped_seed, kept_legs
-from planner.manoeuvres.alley_report import Tried, failed, invalid, result, success_reason
+from planner.manoeuvres.alley_report import (
+    Tried,
+    failed,
+    invalid,
+    result,
+    success_reason,
+    unreachable,
+)
 from planner.manoeuvres.alley_search import search_seed
 from planner.manoeuvres.alley_seed import SEED_SHAPES, seed
 from planner.manoeuvres.alley_stages import (
@@ -137,6 +144,9 @@ def hand_seeds(su: AlleySetup, directions: tuple[float, ...]) -> Iterator[Seed]:
 
 SEARCH_NODES = 300
 """Expansions of the search (after its shot from the start into the docking funnel)."""
+SEARCH_SETTINGS = SearchSettings(max_nodes=SEARCH_NODES)
+"""The search's settings in a plan (``benchmarks/bench_yards.py --no-distance-map`` swaps
+them)."""
 
 
 def searched(su: AlleySetup) -> SearchResult | None:
@@ -146,7 +156,7 @@ def searched(su: AlleySetup) -> SearchResult | None:
         return su.memo["search"]
     found = None
     if su.task.yard is not None and not su.task.yard.is_empty:
-        found = search_alley(su.task, SearchSettings(max_nodes=SEARCH_NODES),
+        found = search_alley(su.task, SEARCH_SETTINGS,
                              su.settings.max_legs - 1, su.problems.funnels)
     su.memo["search"] = found
     return found
@@ -228,6 +238,9 @@ def _fewest_legs(su: AlleySetup, sources: tuple[SeedSource, ...], t0: float) -> 
     """The algorithm: 2 legs, then 3, ... up to ``max_legs``; for each, the seeds in turn
     until one solves; the first certified manoeuvre, with its idle legs dropped when that
     still certifies, is the result."""
+    found = searched(su) if search_seeds in sources else None
+    if found is not None and found.proven:  # the distance map's proof: nothing to solve
+        return unreachable(su.world, su.settings, found, t0)
     tries: list[Tried] = []
     for legs in _leg_counts(su, sources):
         _LOG.info("alley dock: trying %d legs (of at most %d), %.1f s so far", legs,

@@ -20,7 +20,7 @@ from planner.result import PlanResult, PlanStatus
 from planner.search import SearchResult
 from planner.settings import PlanSettings, PlanTask
 
-__all__ = ["Tried", "failed", "invalid", "result", "success_reason"]
+__all__ = ["Tried", "failed", "invalid", "result", "success_reason", "unreachable"]
 
 
 @dataclass(frozen=True)
@@ -185,3 +185,21 @@ def failed(task: PlanTask, settings: PlanSettings, tries: list[Tried], iteration
     return replace(res, status="infeasible" if infeasible else "solver_failed",
                    return_status=last.return_status if last is not None else "not_solved",
                    iterations=iterations, verdict=verdict, verdict_details=details)
+
+
+def unreachable(task: PlanTask, settings: PlanSettings, found: SearchResult,
+                t0: float) -> PlanResult:
+    """The search's distance map proves the dock out of reach (:attr:`SearchResult.proven`):
+    a ``proven`` verdict, before any solve."""
+    m = found.details
+    why = (f"the tractor's rear axle cannot get from the start to the docked position while "
+           f"keeping {m['inflation_m']:.2f} m (the least distance from its rear axle to its "
+           f"outline plus the clearance) from every obstacle and the boundary")
+    text = (f"No alley dock is possible: {why} (a necessary condition, on a "
+            f"{m['cell_m']:g} m grid whose error counts in the dock's favour); change start "
+            f"or yard.")
+    details = {"necessary_condition": why, "key": "start",
+               "search": {"status": found.status, "proven": True, "time_s": found.time_s,
+                          **{k: float(v) for k, v in m.items()}}}
+    return replace(invalid(task, settings, text, t0), status="infeasible", verdict="proven",
+                   verdict_details=details)

@@ -22,12 +22,13 @@ import heapq
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import rsplan
 
 from planner.search.collision import YardClearance
+from planner.search.distance_map import DistanceMap, axle_radius, build_distance_map
 from planner.search.frame import SlotFrame
 from planner.search.funnel import Funnel, build_funnel
 from planner.search.heuristic import CostToGo
@@ -82,6 +83,13 @@ class SearchSettings:
     graph; above 1 at most that factor dearer, found with far fewer expansions)."""
     heuristic: bool = True
     """False: no heuristic at all (Dijkstra; for checking the heuristic's admissibility)."""
+    distance_map: bool = True
+    """Use the obstacle-aware 2-D distance map in the heuristic
+    (:mod:`planner.search.distance_map`), and its proof that the dock is out of reach."""
+    map_cell_m: float = 0.25
+    """The distance map's grid cell (m)."""
+    map_connectivity: int = 8
+    """Neighbours of a node of the distance map's Dijkstra (8 or 16)."""
 
     @property
     def resolution(self) -> str:
@@ -123,6 +131,11 @@ class SearchResult:
     """The last leg's final samples that are the funnel's reverse leg (the samples before
     them, if any, are the search's own; the junction lies between)."""
     details: dict[str, float] = field(default_factory=dict)
+    proven: bool = False
+    """``exhausted`` and proven: the distance map shows that no motion keeping the clearance
+    takes the tractor's rear axle from the start to the docked position
+    (:meth:`planner.search.distance_map.DistanceMap.unreachable`); ``details`` holds the
+    map's parameters."""
 
     @property
     def found(self) -> bool:
@@ -174,6 +187,7 @@ class _Problem:
     prims: Primitives
     funnel: Funnel
     h: CostToGo
+    dmap: DistanceMap | None
     lo: np.ndarray
     hi: np.ndarray
     lengths: np.ndarray
@@ -243,8 +257,40 @@ def _funnel_key(task: PlanTask, s: SearchSettings) -> tuple[object, ...]:
             task.min_radius_m, s)
 
 
+def _distance_map(task: PlanTask, s: SearchSettings, frame: SlotFrame, dock: np.ndarray,
+                  funnel: Funnel, box: tuple[np.ndarray, np.ndarray], key: tuple[object, ...],
+                  cache: dict[tuple[object, ...], Any] | None) -> DistanceMap | None:
+    """The distance map of the task (:mod:`planner.search.distance_map`), from ``cache`` when
+    it holds one for the same yard, vehicle, settings and box."""
+    assert task.yard is not None and task.vehicle is not None
+    if not (s.distance_map and s.heuristic):
+        return None
+    lo = np.minimum(box[0], funnel.states[:, :2].min(axis=0)) - 1.0
+    hi = np.maximum(box[1], funnel.states[:, :2].max(axis=0)) + 1.0
+    full = ("distance_map", key, lo.tobytes(), hi.tobytes())
+    if cache is not None and full in cache:
+        return cache[full]
+    dmap = build_distance_map(frame.pieces(task.yard), dock[:2], lo, hi,
+                              inflation_m=axle_radius(task.vehicle) + task.yard.clearance_m,
+                              jump_m=math.sqrt(2.0) * s.match_cells * s.xy_cell_m,
+                              cell_m=s.map_cell_m, connectivity=s.map_connectivity)
+    _remember(cache, full, dmap)
+    return dmap
+
+
+def _remember(cache: dict[tuple[object, ...], Any] | None, key: tuple[object, ...],
+              value: object) -> None:
+    """Keep ``value`` in ``cache`` (the oldest entries go beyond :data:`_FUNNELS_KEPT`
+    funnels and as many maps)."""
+    if cache is None:
+        return
+    while len(cache) >= 2 * _FUNNELS_KEPT:
+        cache.pop(next(iter(cache)))
+    cache[key] = value
+
+
 def _problem(task: PlanTask, s: SearchSettings, max_cusps: int,
-             funnels: dict[tuple[object, ...], Funnel] | None = None) -> _Problem:
+             funnels: dict[tuple[object, ...], Any] | None = None) -> _Problem:
     assert task.slot is not None and task.vehicle is not None and task.yard is not None
     v = task.vehicle
     frame = SlotFrame(task.slot)
@@ -268,13 +314,11 @@ def _problem(task: PlanTask, s: SearchSettings, max_cusps: int,
                               line_m=s.funnel_line_m, branch_every_m=s.funnel_branch_m,
                               spacing_m=s.spacing_m, steer_penalty_m=s.steer_penalty_m,
                               radius_m=r, max_hitch=v.max_hitch_rad)
-        if funnels is not None:
-            while len(funnels) >= _FUNNELS_KEPT:
-                funnels.pop(next(iter(funnels)))
-            funnels[key] = funnel
+        _remember(funnels, key, funnel)
     lo, hi = _bounds(task, frame, start, dock)
     h = CostToGo(dock, s.match_cells * s.xy_cell_m)
-    return _Problem(frame, start, dock, clear, prims, funnel, h, lo, hi, v.lengths,
+    dmap = _distance_map(task, s, frame, dock, funnel, (lo, hi), key, funnels)
+    return _Problem(frame, start, dock, clear, prims, funnel, h, dmap, lo, hi, v.lengths,
                     v.max_hitch_rad, r, max_cusps, task.start_curvature,
                     _rs_allowance(r, s), s)
 
@@ -361,6 +405,8 @@ def _heuristic(pb: _Problem, states: np.ndarray, direction: np.ndarray,
     if not pb.s.heuristic:
         return np.zeros(states.shape[0])
     straight = pb.h(states[:, :2])
+    if pb.dmap is not None:
+        straight = np.maximum(straight, pb.dmap.bound(states[:, :2]))
     return np.maximum(straight, inherited) + pb.s.cusp_penalty_m * (direction > 0)
 
 
@@ -377,7 +423,7 @@ def _push_children(pb: _Problem, nodes: _Nodes, ch: _Children, heap: list,
         key = _key(pb, ch.states[j], ch.direction[j])
         g, cu = float(ch.g[j]), int(ch.cusps[j])
         old = best.get(key)
-        if old is not None and old[0] <= g + 1e-9 and old[1] <= cu:
+        if (old is not None and old[0] <= g + 1e-9 and old[1] <= cu) or math.isinf(hv[j]):
             continue
         best[key] = (g, cu)
         c = nodes.add(ch.states[j], g, int(ch.parent[j]), float(ch.direction[j]),
@@ -568,12 +614,13 @@ def _funnel_clearance(pb: _Problem, path: np.ndarray) -> float:
 
 
 _FUNNELS_KEPT = 8
-"""Funnels a cache passed to :func:`search_alley` keeps (one per yard and vehicle)."""
+"""Funnels (and as many distance maps) a cache passed to :func:`search_alley` keeps (one per
+yard and vehicle)."""
 
 
 def search_alley(task: PlanTask, settings: SearchSettings | None = None,
                  max_cusps: int = 3,
-                 funnels: dict[tuple[object, ...], Funnel] | None = None) -> SearchResult:
+                 funnels: dict[tuple[object, ...], Any] | None = None) -> SearchResult:
     """Search the alley dock of ``task`` (vehicle, slot and yard set) with at most
     ``max_cusps`` cusps.
 
@@ -587,8 +634,9 @@ def search_alley(task: PlanTask, settings: SearchSettings | None = None,
     max_cusps
         Most cusps of the path (the number of legs less one).
     funnels
-        A cache of funnels across calls (a held Planner keeps one): the funnel depends on
-        the yard, the slot, the vehicle and R_min, not on the start.
+        A cache of funnels and distance maps across calls (a held Planner keeps one): they
+        depend on the yard, the slot, the vehicle and R_min, not on the start (the map on
+        the start only through the search's box in a yard without a boundary).
 
     Returns
     -------
@@ -600,6 +648,11 @@ def search_alley(task: PlanTask, settings: SearchSettings | None = None,
     t0 = time.perf_counter()
     s = settings or SearchSettings()
     pb = _problem(task, s, max_cusps, funnels)
+    if pb.dmap is not None and pb.dmap.unreachable(pb.start):
+        return SearchResult("exhausted", time_s=time.perf_counter() - t0,
+                            evaluated=pb.clear.evaluated, max_cusps=max_cusps,
+                            funnel_states=int(pb.funnel.cost.size), resolution=s.resolution,
+                            heuristic_start_m=math.inf, details=pb.dmap.describe(), proven=True)
     if max_cusps >= 1:
         hit = _shot_from_start(pb)
         if hit is not None:
