@@ -15,10 +15,13 @@ Layout::
                   samples with the bodies' point-speed bounds
     funnel.py     the analytic finish: reverse legs that end docked, integrated backwards
                   from the docked state (driving out of the stall, the trailer's stable way)
-    heuristic.py  the admissible cost-to-go bound
+    heuristic.py  the admissible cost-to-go bound (straight line, Reeds–Shepp)
+    distance_map.py  the obstacle-aware 2-D bound: Dijkstra on a conservative grid of
+                  rear-axle positions, and its proof that the dock is out of reach
     astar.py      the search itself: :func:`search_alley` -> :class:`SearchResult`
 """
 
-from planner.search.astar import SearchResult, SearchSettings, search_alley
+from planner.search.astar import SearchResult, SearchSettings, search_alley, task_distance_map
+from planner.search.distance_map import DistanceMap
 
-__all__ = ["SearchResult", "SearchSettings", "search_alley"]
+__all__ = ["DistanceMap", "SearchResult", "SearchSettings", "search_alley", "task_distance_map"]

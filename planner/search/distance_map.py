@@ -17,30 +17,32 @@ the disc B(z, ρ) and y inside B(z, δ), δ = dist(y, P), so the segment holds t
 B(z, ρ) through y, of length ≥ 2√(ρ² − δ²); hence δ ≥ ρ′ = √(ρ² − ℓ²/4) on the whole segment,
 for each piece and so for their union.
 
-**The grid.** Nodes g = (i·h, j·h) in the slot frame (a node row on the centre line y = 0); each
-square is split into two right triangles by a diagonal, ↗ in the rows with y ≥ 0 and ↘ below
-(the mirror image), so the triangulation is mirror-symmetric. A node is *free* when
-d(g) ≥ τ = ρ′ − √2·h, a triangle when its three vertices are. Every point x with d(x) ≥ ρ′
-lies in free triangles only: the vertices of a triangle holding x are within its diameter √2·h
-of x, and d is 1-Lipschitz. So every path above (and every junction segment) runs through free
-triangles, and consecutive triangles along it share a vertex.
+**The grid.** Nodes g = (i·h, j·h) in the slot frame (a node row on the centre line y = 0),
+over a box that holds every motion a path may take (the search's box; without a boundary
+widened for the shots). Each square is split into two right triangles by one of its diagonals
+(:func:`_diagonals`: the less steep one, ties mirror-symmetric), a proper triangulation. A node
+is *free* when d(g) ≥ τ = ρ′ − √2·h, a triangle when its three vertices are. Every point x with
+d(x) ≥ ρ′ lies in free triangles only: the vertices of a triangle holding x are within its
+diameter √2·h of x, and d is 1-Lipschitz. So every path above (and every junction segment)
+runs through free triangles, and consecutive triangles along it share a vertex.
 
 **The values.** D is Dijkstra's distance over the free nodes (8 neighbours, edge lengths h and
 √2·h; 16 with ``connectivity=16``) from the two nodes of the centre line either side of the
-docked rear axle p_dock (both 0). For every edge, |D(a) − D(b)| ≤ its length. Φ is the linear
-interpolation of D on the free triangles divided by G, the largest gradient norm of that
-interpolation over the free triangles with finite values (computed; at most √(4 − 2√2) for 8
-neighbours, whose triangle edges are all graph edges). So Φ is 1-Lipschitz along any curve in
-free triangles, and Φ(p_dock) = 0 (it lies on the edge between the two sources).
+docked rear axle p_dock (both 0); a triangle's edges are graph edges, so a triangle's values
+are all finite or all infinite. Φ is the linear interpolation of D on the free triangles
+divided by G, the largest gradient norm of that interpolation over the triangles with finite
+values — computed, not assumed — so Φ is 1-Lipschitz along any curve in free triangles, and
+Φ(p_dock) = 0 (it lies on the edge between the two sources).
 
 **The bound.** A path of the search from a node at p drives to n′ (length L1, a curve in A),
 jumps to f (a segment in free triangles, length ≤ ℓ) and reverses along the funnel from f to
 the dock (a curve in A of length ≤ c_f). So Φ(p) ≤ L1 + ℓ + c_f + Φ(p_dock): the remaining cost
-is at least Φ(p) − ℓ, the value :meth:`DistanceMap.bound` returns (clipped at 0). Where p's
-triangle is free but unreached (D infinite) no such path exists at all (it would join p's
-component to the dock's), and the bound is +inf. The same argument with the plan's own
-motion (its end within ℓ of p_dock) proves: when the start's rear axle is unreached, no
-certified dock exists (:meth:`DistanceMap.unreachable`).
+is at least Φ(p) − ℓ, the value :meth:`DistanceMap.bound` returns (clipped at 0; 0 outside
+free triangles, where it knows nothing). Where p's triangle is free but unreached (D
+infinite) no such path exists at all (it would join p's component to the dock's), and the
+bound is +inf. The same argument with the plan's own motion (it ends within ℓ of p_dock)
+proves: when the start's rear axle is unreached, no certified dock exists
+(:meth:`DistanceMap.unreachable`).
 """
 
 from __future__ import annotations
@@ -292,8 +294,9 @@ def build_distance_map(pieces: list[np.ndarray], dock: np.ndarray, lo: np.ndarra
         raise ValueError(f"jump_m must be in (0, 2·inflation_m), got {jump_m!r}")
     h = float(cell_m)
     threshold = math.sqrt(inflation_m**2 - jump_m**2 / 4) - math.sqrt(2.0) * h
-    i_lo, i_hi = math.floor(lo[0] / h) - 1, math.ceil(hi[0] / h) + 1
-    j_half = math.ceil(max(abs(lo[1]), abs(hi[1])) / h) + 1
+    # the box in whole cells, rounded first so that a mirrored box gives the same grid
+    i_lo, i_hi = math.floor(round(lo[0] / h, 6)) - 1, math.ceil(round(hi[0] / h, 6)) + 1
+    j_half = math.ceil(round(max(abs(lo[1]), abs(hi[1])) / h, 6)) + 1
     xs = h * np.arange(i_lo, i_hi + 1)
     ys = h * np.arange(-j_half, j_half + 1)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")

@@ -12,7 +12,9 @@ penalty when the node drives forward (the funnel leg reverses). Tabulating
 min_f (|p − p_f| + c_f) over the funnel would give nothing more: the dock itself (c = 0)
 attains that minimum. The search takes the larger of this bound and the obstacle-free
 Reeds–Shepp length of the tractor to the docked pose less the most a Reeds–Shepp path needs
-to bridge the match box (:func:`planner.search.astar._rs_allowance`).
+to bridge the match box (:func:`planner.search.astar._rs_allowance`), and the obstacle-aware
+distance map's bound (:mod:`planner.search.distance_map`: the same path, its rear axle kept
+in the free space, costs at least the map's geodesic less the match box).
 """
 
 from __future__ import annotations

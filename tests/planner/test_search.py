@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -119,4 +120,7 @@ def test_walled_in_start_is_search_exhausted() -> None:
                      obstacles=walls)
     res = search_alley(_task(x, y, h, yard), FAST, max_cusps=3)
     assert res.status == "exhausted"
-    assert res.expanded < FAST.max_nodes
+    assert res.proven and res.expanded == 0     # the distance map: the rear axle is boxed in
+    blind = search_alley(_task(x, y, h, yard), replace(FAST, distance_map=False), max_cusps=3)
+    assert blind.status == "exhausted" and not blind.proven
+    assert blind.expanded < FAST.max_nodes
