@@ -257,35 +257,31 @@ def _funnel_key(task: PlanTask, s: SearchSettings) -> tuple[object, ...]:
             task.min_radius_m, s)
 
 
-def _map_box(task: PlanTask, box: tuple[np.ndarray, np.ndarray], funnel: Funnel | None
-             ) -> tuple[np.ndarray, np.ndarray] | None:
+def _map_box(task: PlanTask, box: tuple[np.ndarray, np.ndarray], funnel: Funnel
+             ) -> tuple[np.ndarray, np.ndarray]:
     """The box the distance map must cover: every motion a path of the search may take.
 
     In a yard with a boundary that is the boundary's box (``box``: every certified motion
     stays inside). Without one, the search's box and the funnel's, widened by 2·R_min + 1 m:
-    a shot (a forward tangent word) stays within 2·R_min of its ends' hull. None: that needs
-    the funnel, not given."""
+    a shot (a forward tangent word) stays within 2·R_min of its ends' hull."""
     assert task.yard is not None
     if task.yard.boundary is not None:
         return box
-    if funnel is None:
-        return None
     pad = 2.0 * task.min_radius_m + 1.0
     return (np.minimum(box[0], funnel.states[:, :2].min(axis=0)) - pad,
             np.maximum(box[1], funnel.states[:, :2].max(axis=0)) + pad)
 
 
 def _distance_map(task: PlanTask, s: SearchSettings, frame: SlotFrame, dock: np.ndarray,
-                  funnel: Funnel | None, box: tuple[np.ndarray, np.ndarray],
+                  funnel: Funnel, box: tuple[np.ndarray, np.ndarray],
                   key: tuple[object, ...], cache: dict[tuple[object, ...], Any] | None
                   ) -> DistanceMap | None:
     """The distance map of the task (:mod:`planner.search.distance_map`), from ``cache`` when
     it holds one for the same yard, vehicle, settings and box."""
     assert task.yard is not None and task.vehicle is not None
-    covered = _map_box(task, box, funnel)
-    if not (s.distance_map and s.heuristic) or covered is None:
+    if not (s.distance_map and s.heuristic):
         return None
-    lo, hi = covered
+    lo, hi = _map_box(task, box, funnel)
     full = ("distance_map", key, lo.tobytes(), hi.tobytes())
     if cache is not None and full in cache:
         return cache[full]
@@ -308,23 +304,17 @@ def _remember(cache: dict[tuple[object, ...], Any] | None, key: tuple[object, ..
     cache[key] = value
 
 
+def _with_map(task: PlanTask, pb: _Problem, cache: dict[tuple[object, ...], Any] | None
+              ) -> _Problem:
+    """``pb`` with its distance map (from ``cache`` when it holds it)."""
+    dmap = _distance_map(task, pb.s, pb.frame, pb.dock, pb.funnel, (pb.lo, pb.hi),
+                         _funnel_key(task, pb.s), cache)
+    return replace(pb, dmap=dmap)
+
+
 def _start_state(task: PlanTask, frame: SlotFrame) -> np.ndarray:
     th0 = float(frame.heading(task.start_heading_rad))
     return np.array([*frame.points(np.asarray(task.start_xy)), th0, th0 - task.start_hitch_rad])
-
-
-def _out_of_reach(task: PlanTask, s: SearchSettings,
-                  cache: dict[tuple[object, ...], Any] | None) -> DistanceMap | None:
-    """The distance map when it proves the dock out of reach of the start, before the funnel
-    is built (a yard with a boundary: the map does not need the funnel); else None."""
-    assert task.yard is not None and task.slot is not None
-    if task.yard.boundary is None or not (s.distance_map and s.heuristic):
-        return None
-    frame = SlotFrame(task.slot)
-    start, dock = _start_state(task, frame), _docked(task)
-    dmap = _distance_map(task, s, frame, dock, None, _bounds(task, frame, start, dock),
-                         _funnel_key(task, s), cache)
-    return dmap if dmap is not None and dmap.unreachable(start) else None
 
 
 def _problem(task: PlanTask, s: SearchSettings, max_cusps: int,
@@ -353,8 +343,7 @@ def _problem(task: PlanTask, s: SearchSettings, max_cusps: int,
         _remember(funnels, key, funnel)
     lo, hi = _bounds(task, frame, start, dock)
     h = CostToGo(dock, s.match_cells * s.xy_cell_m)
-    dmap = _distance_map(task, s, frame, dock, funnel, (lo, hi), key, funnels)
-    return _Problem(frame, start, dock, clear, prims, funnel, h, dmap, lo, hi, v.lengths,
+    return _Problem(frame, start, dock, clear, prims, funnel, h, None, lo, hi, v.lengths,
                     v.max_hitch_rad, r, max_cusps, task.start_curvature,
                     _rs_allowance(r, s), s)
 
@@ -653,7 +642,7 @@ def task_distance_map(task: PlanTask, settings: SearchSettings | None = None
                       ) -> tuple[DistanceMap | None, SlotFrame]:
     """The distance map the search of ``task`` uses (None when ``settings`` turn it off or
     the docked axle is not in the free space) and the slot frame it is in."""
-    pb = _problem(task, settings or SearchSettings(), 0)
+    pb = _with_map(task, _problem(task, settings or SearchSettings(), 0), None)
     return pb.dmap, pb.frame
 
 
@@ -691,19 +680,17 @@ def search_alley(task: PlanTask, settings: SearchSettings | None = None,
     """
     t0 = time.perf_counter()
     s = settings or SearchSettings()
-    cut = _out_of_reach(task, s, funnels)
-    if cut is None:
-        pb = _problem(task, s, max_cusps, funnels)
-        if pb.dmap is not None and pb.dmap.unreachable(pb.start):
-            cut = pb.dmap
-    if cut is not None:
-        return SearchResult("exhausted", time_s=time.perf_counter() - t0, max_cusps=max_cusps,
-                            resolution=s.resolution, heuristic_start_m=math.inf,
-                            details=cut.describe(), proven=True)
+    pb = _problem(task, s, max_cusps, funnels)
     if max_cusps >= 1:
         hit = _shot_from_start(pb)
         if hit is not None:
             return replace(hit, time_s=time.perf_counter() - t0)
+    pb = _with_map(task, pb, funnels)   # only now: a shot that hits needs no map
+    if pb.dmap is not None and pb.dmap.unreachable(pb.start):
+        return SearchResult("exhausted", time_s=time.perf_counter() - t0, max_cusps=max_cusps,
+                            evaluated=pb.clear.evaluated, funnel_states=int(pb.funnel.cost.size),
+                            resolution=s.resolution, heuristic_start_m=math.inf,
+                            details=pb.dmap.describe(), proven=True)
     nodes = _Nodes()
     out = _search(pb, nodes)
     status, expanded, last, fin, cost = (out.status, out.expanded, out.node, out.funnel_index,
