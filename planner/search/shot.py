@@ -128,9 +128,10 @@ def shoot(start: np.ndarray, goals: np.ndarray, goal_cost: np.ndarray, radius: f
     if hit.size == 0:
         return None, 0
     hits = int(hit.size)
-    hit = hit[_screened(pieces, on_target, clear)]
     total = lengths[hit].sum(axis=1) + goal_cost[hit]
-    order = hit[np.argsort(total, kind="stable")][:tries]
+    by_cost = np.argsort(total, kind="stable")           # positions in ``hit``, cheapest first
+    rows = np.flatnonzero(on_target)[by_cost]            # the same candidates' rows in pieces
+    order = hit[by_cost][_screened(pieces, rows, clear, tries)]
     for g in order:
         shot = _certified(start, lengths[g], kappa[g], clear, max_hitch, spacing,
                           vehicle_lengths)
@@ -145,14 +146,32 @@ _SCREEN_SLACK_M = 0.1
 trailer there is the coarse integration's) and still be certified."""
 
 
-def _screened(pieces: list[np.ndarray], keep: np.ndarray, clear: YardClearance) -> np.ndarray:
-    """Of the candidates ``keep`` selects, those whose coarse samples (the screening
-    integration's) all keep the clearance less :data:`_SCREEN_SLACK_M`: a cheap filter, so
-    that the costly certification is spent on shots that can pass (it still decides)."""
-    samples = np.concatenate([p[keep] for p in pieces], axis=1)
-    m = samples.shape[1]
-    values = clear.of_states(samples.reshape(-1, 4)).reshape(2, -1, m)
-    return np.asarray(values.min(axis=(0, 2)) >= clear.required_m - _SCREEN_SLACK_M)
+_SCREEN_CHUNK = 16
+"""Candidates screened per clearance evaluation (in cost order, until enough pass)."""
+
+
+def _screened(pieces: list[np.ndarray], rows: np.ndarray, clear: YardClearance,
+              wanted: int) -> np.ndarray:
+    """Positions in ``rows`` (candidates' rows of ``pieces``, cheapest first) of the first
+    ``wanted`` whose coarse samples (the screening integration's) all keep the clearance less
+    :data:`_SCREEN_SLACK_M`: a cheap filter, so that the costly certification is spent on
+    shots that can pass (it still decides). Screened in cost order, a chunk at a time, and no
+    further than needed: the same candidates as screening all of them and keeping the
+    cheapest ``wanted``."""
+    passed: list[np.ndarray] = []
+    count = 0
+    for at in range(0, rows.size, _SCREEN_CHUNK):
+        chunk = rows[at:at + _SCREEN_CHUNK]
+        samples = np.concatenate([p[chunk] for p in pieces], axis=1)
+        m = samples.shape[1]
+        values = clear.of_states(samples.reshape(-1, 4)).reshape(2, -1, m)
+        ok = np.flatnonzero(values.min(axis=(0, 2)) >= clear.required_m - _SCREEN_SLACK_M)
+        passed.append(at + ok)
+        count += ok.size
+        if count >= wanted:
+            break
+    out = np.concatenate(passed) if passed else np.zeros(0, dtype=int)
+    return out[:wanted]
 
 
 def _certified(start: np.ndarray, lengths: np.ndarray, kappa: np.ndarray,
