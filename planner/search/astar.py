@@ -22,12 +22,13 @@ import heapq
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import rsplan
 
 from planner.search.collision import YardClearance
+from planner.search.distance_map import DistanceMap, axle_radius, build_distance_map
 from planner.search.frame import SlotFrame
 from planner.search.funnel import Funnel, build_funnel
 from planner.search.heuristic import CostToGo
@@ -37,7 +38,7 @@ from planner.search.shot import Shot, shoot
 if TYPE_CHECKING:
     from planner.settings import PlanTask
 
-__all__ = ["SearchLeg", "SearchResult", "SearchSettings", "search_alley"]
+__all__ = ["SearchLeg", "SearchResult", "SearchSettings", "search_alley", "task_distance_map"]
 
 SearchStatus = Literal["found", "exhausted", "budget"]
 
@@ -82,6 +83,13 @@ class SearchSettings:
     graph; above 1 at most that factor dearer, found with far fewer expansions)."""
     heuristic: bool = True
     """False: no heuristic at all (Dijkstra; for checking the heuristic's admissibility)."""
+    distance_map: bool = True
+    """Use the obstacle-aware 2-D distance map in the heuristic
+    (:mod:`planner.search.distance_map`), and its proof that the dock is out of reach."""
+    map_cell_m: float = 0.25
+    """The distance map's grid cell (m)."""
+    map_connectivity: int = 8
+    """Neighbours of a node of the distance map's Dijkstra (8 or 16)."""
 
     @property
     def resolution(self) -> str:
@@ -123,6 +131,11 @@ class SearchResult:
     """The last leg's final samples that are the funnel's reverse leg (the samples before
     them, if any, are the search's own; the junction lies between)."""
     details: dict[str, float] = field(default_factory=dict)
+    proven: bool = False
+    """``exhausted`` and proven: the distance map shows that no motion keeping the clearance
+    takes the tractor's rear axle from the start to the docked position
+    (:meth:`planner.search.distance_map.DistanceMap.unreachable`); ``details`` holds the
+    map's parameters."""
 
     @property
     def found(self) -> bool:
@@ -174,6 +187,7 @@ class _Problem:
     prims: Primitives
     funnel: Funnel
     h: CostToGo
+    dmap: DistanceMap | None
     lo: np.ndarray
     hi: np.ndarray
     lengths: np.ndarray
@@ -243,14 +257,72 @@ def _funnel_key(task: PlanTask, s: SearchSettings) -> tuple[object, ...]:
             task.min_radius_m, s)
 
 
+def _map_box(task: PlanTask, box: tuple[np.ndarray, np.ndarray], funnel: Funnel
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The box the distance map must cover: every motion a path of the search may take.
+
+    In a yard with a boundary that is the boundary's box (``box``: every certified motion
+    stays inside). Without one, the search's box and the funnel's, widened by 2·R_min + 1 m:
+    a shot (a forward tangent word) stays within 2·R_min of its ends' hull."""
+    assert task.yard is not None
+    if task.yard.boundary is not None:
+        return box
+    pad = 2.0 * task.min_radius_m + 1.0
+    return (np.minimum(box[0], funnel.states[:, :2].min(axis=0)) - pad,
+            np.maximum(box[1], funnel.states[:, :2].max(axis=0)) + pad)
+
+
+def _distance_map(task: PlanTask, s: SearchSettings, frame: SlotFrame, dock: np.ndarray,
+                  funnel: Funnel, box: tuple[np.ndarray, np.ndarray],
+                  key: tuple[object, ...], cache: dict[tuple[object, ...], Any] | None
+                  ) -> DistanceMap | None:
+    """The distance map of the task (:mod:`planner.search.distance_map`), from ``cache`` when
+    it holds one for the same yard, vehicle, settings and box."""
+    assert task.yard is not None and task.vehicle is not None
+    if not (s.distance_map and s.heuristic):
+        return None
+    lo, hi = _map_box(task, box, funnel)
+    full = ("distance_map", key, lo.tobytes(), hi.tobytes())
+    if cache is not None and full in cache:
+        return cache[full]
+    dmap = build_distance_map(frame.pieces(task.yard), dock[:2], lo, hi,
+                              inflation_m=axle_radius(task.vehicle) + task.yard.clearance_m,
+                              jump_m=math.sqrt(2.0) * s.match_cells * s.xy_cell_m,
+                              cell_m=s.map_cell_m, connectivity=s.map_connectivity)
+    _remember(cache, full, dmap)
+    return dmap
+
+
+def _remember(cache: dict[tuple[object, ...], Any] | None, key: tuple[object, ...],
+              value: object) -> None:
+    """Keep ``value`` in ``cache`` (the oldest entries go beyond :data:`_FUNNELS_KEPT`
+    funnels and as many maps)."""
+    if cache is None:
+        return
+    while len(cache) >= 2 * _FUNNELS_KEPT:
+        cache.pop(next(iter(cache)))
+    cache[key] = value
+
+
+def _with_map(task: PlanTask, pb: _Problem, cache: dict[tuple[object, ...], Any] | None
+              ) -> _Problem:
+    """``pb`` with its distance map (from ``cache`` when it holds it)."""
+    dmap = _distance_map(task, pb.s, pb.frame, pb.dock, pb.funnel, (pb.lo, pb.hi),
+                         _funnel_key(task, pb.s), cache)
+    return replace(pb, dmap=dmap)
+
+
+def _start_state(task: PlanTask, frame: SlotFrame) -> np.ndarray:
+    th0 = float(frame.heading(task.start_heading_rad))
+    return np.array([*frame.points(np.asarray(task.start_xy)), th0, th0 - task.start_hitch_rad])
+
+
 def _problem(task: PlanTask, s: SearchSettings, max_cusps: int,
-             funnels: dict[tuple[object, ...], Funnel] | None = None) -> _Problem:
+             funnels: dict[tuple[object, ...], Any] | None = None) -> _Problem:
     assert task.slot is not None and task.vehicle is not None and task.yard is not None
     v = task.vehicle
     frame = SlotFrame(task.slot)
-    th0 = float(frame.heading(task.start_heading_rad))
-    start = np.array([*frame.points(np.asarray(task.start_xy)), th0,
-                      th0 - task.start_hitch_rad])
+    start = _start_state(task, frame)
     dock = _docked(task)
     req = task.yard.clearance_m + s.margin_m
     r = task.min_radius_m
@@ -268,13 +340,10 @@ def _problem(task: PlanTask, s: SearchSettings, max_cusps: int,
                               line_m=s.funnel_line_m, branch_every_m=s.funnel_branch_m,
                               spacing_m=s.spacing_m, steer_penalty_m=s.steer_penalty_m,
                               radius_m=r, max_hitch=v.max_hitch_rad)
-        if funnels is not None:
-            while len(funnels) >= _FUNNELS_KEPT:
-                funnels.pop(next(iter(funnels)))
-            funnels[key] = funnel
+        _remember(funnels, key, funnel)
     lo, hi = _bounds(task, frame, start, dock)
     h = CostToGo(dock, s.match_cells * s.xy_cell_m)
-    return _Problem(frame, start, dock, clear, prims, funnel, h, lo, hi, v.lengths,
+    return _Problem(frame, start, dock, clear, prims, funnel, h, None, lo, hi, v.lengths,
                     v.max_hitch_rad, r, max_cusps, task.start_curvature,
                     _rs_allowance(r, s), s)
 
@@ -361,6 +430,8 @@ def _heuristic(pb: _Problem, states: np.ndarray, direction: np.ndarray,
     if not pb.s.heuristic:
         return np.zeros(states.shape[0])
     straight = pb.h(states[:, :2])
+    if pb.dmap is not None:
+        straight = np.maximum(straight, pb.dmap.bound(states[:, :2]))
     return np.maximum(straight, inherited) + pb.s.cusp_penalty_m * (direction > 0)
 
 
@@ -377,7 +448,7 @@ def _push_children(pb: _Problem, nodes: _Nodes, ch: _Children, heap: list,
         key = _key(pb, ch.states[j], ch.direction[j])
         g, cu = float(ch.g[j]), int(ch.cusps[j])
         old = best.get(key)
-        if old is not None and old[0] <= g + 1e-9 and old[1] <= cu:
+        if (old is not None and old[0] <= g + 1e-9 and old[1] <= cu) or math.isinf(hv[j]):
             continue
         best[key] = (g, cu)
         c = nodes.add(ch.states[j], g, int(ch.parent[j]), float(ch.direction[j]),
@@ -567,13 +638,22 @@ def _funnel_clearance(pb: _Problem, path: np.ndarray) -> float:
     return float(pb.clear.of_states(path).min())
 
 
+def task_distance_map(task: PlanTask, settings: SearchSettings | None = None
+                      ) -> tuple[DistanceMap | None, SlotFrame]:
+    """The distance map the search of ``task`` uses (None when ``settings`` turn it off or
+    the docked axle is not in the free space) and the slot frame it is in."""
+    pb = _with_map(task, _problem(task, settings or SearchSettings(), 0), None)
+    return pb.dmap, pb.frame
+
+
 _FUNNELS_KEPT = 8
-"""Funnels a cache passed to :func:`search_alley` keeps (one per yard and vehicle)."""
+"""Funnels (and as many distance maps) a cache passed to :func:`search_alley` keeps (one per
+yard and vehicle)."""
 
 
 def search_alley(task: PlanTask, settings: SearchSettings | None = None,
                  max_cusps: int = 3,
-                 funnels: dict[tuple[object, ...], Funnel] | None = None) -> SearchResult:
+                 funnels: dict[tuple[object, ...], Any] | None = None) -> SearchResult:
     """Search the alley dock of ``task`` (vehicle, slot and yard set) with at most
     ``max_cusps`` cusps.
 
@@ -587,8 +667,9 @@ def search_alley(task: PlanTask, settings: SearchSettings | None = None,
     max_cusps
         Most cusps of the path (the number of legs less one).
     funnels
-        A cache of funnels across calls (a held Planner keeps one): the funnel depends on
-        the yard, the slot, the vehicle and R_min, not on the start.
+        A cache of funnels and distance maps across calls (a held Planner keeps one): they
+        depend on the yard, the slot, the vehicle and R_min, not on the start (the map on
+        the start only through the search's box in a yard without a boundary).
 
     Returns
     -------
@@ -604,6 +685,12 @@ def search_alley(task: PlanTask, settings: SearchSettings | None = None,
         hit = _shot_from_start(pb)
         if hit is not None:
             return replace(hit, time_s=time.perf_counter() - t0)
+    pb = _with_map(task, pb, funnels)   # only now: a shot that hits needs no map
+    if pb.dmap is not None and pb.dmap.unreachable(pb.start):
+        return SearchResult("exhausted", time_s=time.perf_counter() - t0, max_cusps=max_cusps,
+                            evaluated=pb.clear.evaluated, funnel_states=int(pb.funnel.cost.size),
+                            resolution=s.resolution, heuristic_start_m=math.inf,
+                            details=pb.dmap.describe(), proven=True)
     nodes = _Nodes()
     out = _search(pb, nodes)
     status, expanded, last, fin, cost = (out.status, out.expanded, out.node, out.funnel_index,
