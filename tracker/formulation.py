@@ -23,7 +23,10 @@ per step (acceleration). Constraints, by name:
   offset) a parameter chosen per step from the predicted motion (the previous solution
   shifted; the reference on a phase's first step, :mod:`tracker.keep_clear`) and
   s >= 0 a slack shared by the four corners, priced ρ s in the cost (an exact ℓ1 penalty:
-  the constraint holds whenever it can, and the QP is never infeasible);
+  the constraint holds whenever it can, and the QP is never infeasible); the row also asks
+  for the motion to the next stage, τ_k |v_{k−1}| with the parameter τ_k (``travel``, per
+  stage and body: half the farthest body point's travel per metre and step, so that the
+  distance holds between the stages too, :mod:`tracker.keep_clear`; 0: at the stages only);
 * bounds: |δ| <= δ_max, |δ̇| <= δ̇_max, v within the phase's direction and speed limit.
 
 Everything that changes from step to step is a parameter (one flat vector ``p``, slices in
@@ -96,7 +99,7 @@ class Formulation:
         layout = [("x0", NX), ("v_prev", 1), ("tractor", 3 * (N + 1)), ("trailer", 3 * (N + 1)),
                   ("hitch", N + 1), ("steer", N + 1), ("speed", N), ("Qp", N_STATE_ERR),
                   ("Rp", N_INPUT_ERR), ("Qt", N_STATE_ERR), ("Rt", N_INPUT_ERR),
-                  ("lengths", 3), ("lines", 3 * self.n_lines)]
+                  ("lengths", 3), ("lines", 3 * self.n_lines), ("travel", N * len(BODIES))]
         self.slices: dict[str, slice] = {}
         """Each parameter's slice of p."""
         start = 0
@@ -213,16 +216,21 @@ class Formulation:
                 _rectangle(self.params.trailer, axle, th1)]
 
     def _clearance_rows(self) -> list[ca.SX]:
-        """n·p − offset + s per stage k = 1..N, body, line slot and corner."""
+        """n·p − offset − τ v_{k−1} + s per stage k = 1..N, body, line slot and corner (τ
+        carries the phase's direction, so τ v_{k−1} = |τ| |v_{k−1}|)."""
         lines = ca.reshape(self._par("lines"), 3, self.n_lines)
+        travel = self._par("travel")
         rows = []
         for k in range(1, self.N + 1):
+            speed = self._input(k - 1)[0]
             for b, corners in enumerate(self._corners(k)):
+                between = travel[(k - 1) * len(BODIES) + b] * speed
                 for m in range(self.n_pieces):
                     i = int(self.islack[k - 1, b, m])
                     j = i - self.w_slack
                     nx, ny, offset = lines[0, j], lines[1, j], lines[2, j]
-                    rows += [nx * px + ny * py - offset + self.w[i] for px, py in corners]
+                    rows += [nx * px + ny * py - offset - between + self.w[i]
+                             for px, py in corners]
         return rows
 
     def _base_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -252,9 +260,13 @@ class Formulation:
         return lbx, ubx
 
     def pack(self, p: np.ndarray, x0: np.ndarray, v_prev: float, ref: RefWindow, phase: str,
-             lengths: np.ndarray, lines: np.ndarray | None = None) -> np.ndarray:
+             lengths: np.ndarray, lines: np.ndarray | None = None,
+             travel: np.ndarray | None = None) -> np.ndarray:
         """Write the step's parameters into ``p`` (rewritten in full); ``p``. ``lines``:
-        (N, 2, pieces, 3) separating lines (:mod:`tracker.keep_clear`), None: all inactive."""
+        (N, 2, pieces, 3) separating lines (:mod:`tracker.keep_clear`), None: all inactive.
+        ``travel``: (N, 2) each stage's and body's allowance per m/s of the speed into it
+        (:meth:`tracker.keep_clear.KeepClear.travel`, >= 0; the phase's direction is applied
+        here), None: zero (the lines kept at the stages only)."""
         sl, n1 = self.slices, self.N + 1
         p[sl["x0"]] = x0
         p[sl["v_prev"]] = v_prev
@@ -270,6 +282,11 @@ class Formulation:
         p[sl["lengths"]] = lengths
         block = p[sl["lines"]].reshape(-1, 3)
         block[:] = INACTIVE_LINE if lines is None else np.asarray(lines).reshape(-1, 3)
+        if travel is None:
+            p[sl["travel"]] = 0.0
+        else:
+            direction = -1.0 if self.speed_limits[phase][1] <= 0.0 else 1.0
+            p[sl["travel"]] = direction * np.asarray(travel, dtype=float).reshape(-1)
         return p
 
     def use_model(self, fun: ca.Function) -> None:

@@ -153,7 +153,9 @@ class NmpcTracker:
             self.keep_clear = None
             return
         keep = max(0.0, yard.clearance_m - s.clearance_allowance_m)
-        self.keep_clear = KeepClear(self.params, yard, s.clearance_pieces, keep)
+        between = ((self.dt, self.limits, s.clearance_step_travel)
+                   if s.clearance_step_travel > 0.0 else None)
+        self.keep_clear = KeepClear(self.params, yard, s.clearance_pieces, keep, between)
 
     def set_model_lengths(self, lengths: Any) -> None:
         """The prediction model's (L0, a, L1) from the next step on (e.g. an online estimate
@@ -168,9 +170,11 @@ class NmpcTracker:
     def _pack(self, x0: np.ndarray, v_prev: float, ref: RefWindow, phase: str) -> np.ndarray:
         """The step's parameter vector, in a buffer reused by every step (valid until the
         next call)."""
-        lines = (None if self.keep_clear is None
-                 else self.keep_clear.lines(ref, self.model_lengths, self.predicted(phase)))
-        return self.formulation.pack(self._p, x0, v_prev, ref, phase, self.model_lengths, lines)
+        lines = travel = None
+        if self.keep_clear is not None:
+            lines, travel = self.keep_clear.rows(ref, self.model_lengths, self.predicted(phase))
+        return self.formulation.pack(self._p, x0, v_prev, ref, phase, self.model_lengths,
+                                     lines, travel)
 
     def predicted(self, phase: str) -> np.ndarray | None:
         """The states (N+1, 5) the stored plan predicts from this step on (shifted one step,

@@ -50,6 +50,9 @@ PARAMETER_MEANING = {
     "lines": "separating lines (n_x, n_y, offset) per stage k = 1..N, body (tractor, "
              "trailer) and line slot: every corner p of the body keeps n.p - offset + s >= 0 "
              "with its slack s (at RTI_W_SLACK in w, priced linearly); (0, 0, -1): unused",
+    "travel": "per stage k = 1..N and body: the row's allowance per m/s of the speed into "
+              "the stage, signed with the phase's direction (the rows subtract "
+              "travel * v_{k-1}); 0: the lines kept at the stages only",
 }
 """What each slice of the step's parameter vector holds."""
 

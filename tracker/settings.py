@@ -271,6 +271,13 @@ class TrackerSettings:
     clearance_pieces: int = 2
     """Separating lines per body and horizon stage: the nearest pieces of the yard (0: the
     NMPC keeps no distance)."""
+    clearance_step_travel: float = 0.5
+    """Share f in [0, 1] of the motion between the NMPC's stages its rows allow for: each
+    stage's rows also ask for f times half the farthest body point's travel over a step
+    (from the speed, a decision, and the curvature and hitch the step can reach;
+    :mod:`tracker.keep_clear`). 1: the predicted motion keeps the distance everywhere
+    between the stages (the interval bound); 1/4: what the driven check, certified at a
+    quarter step, subtracts; 0: the rows hold at the stages only."""
     clearance_penalty: float = 1000.0
     """Price of a metre of clearance given up in the NMPC's cost (the slack's exact ℓ1
     penalty; large enough that the distance is kept whenever it can be)."""
@@ -353,6 +360,10 @@ class TrackerSettings:
         n = self.clearance_pieces
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ValueError(f"{owner}.clearance_pieces must be an integer >= 0, got {n!r}")
+        _finite(owner, "clearance_step_travel", self.clearance_step_travel, minimum=0.0)
+        if self.clearance_step_travel > 1.0:
+            raise ValueError(f"{owner}.clearance_step_travel must be in [0, 1], "
+                             f"got {self.clearance_step_travel!r}")
         if not isinstance(self.safety_monitor, bool):
             raise ValueError(f"{owner}.safety_monitor must be true or false, "
                              f"got {self.safety_monitor!r}")
