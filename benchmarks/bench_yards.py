@@ -22,8 +22,11 @@ Printed, and written under ``--out`` (``plans.jsonl`` as the plans finish, ``pla
 
 ``--track K`` then drives K planned ``base`` yards in closed loop through the normal pipeline
 (:func:`scenarios.run_scenario`) with the trailer 10 % longer or shorter (alternately) and
-2 cm / 0.2° measurement noise, and reports contact, parked, and the driven clearance against
-the yard's clearance minus the tracking allowance.
+2 cm / 0.2° measurement noise, and reports contact, parked, stopped for clearance, not parked,
+and the driven clearance against the yard's clearance minus the tracking allowance (its least
+value over the parked cases). Each start is first checked with the *true* vehicle (the
+mismatched trailer): a start that already overlaps the yard is ``start_overlaps``, not driven
+and not counted as contact.
 
 Times are wall times on a machine that may be shared: read them as loaded (the CPU time of
 each plan is recorded beside it).
@@ -96,15 +99,41 @@ def _plan_record(held: list[Any], scenario: Any) -> dict[str, Any]:
             "reason": result.reason, "time_s": wall, "cpu_s": cpu}
 
 
+def start_clearance(scenario: Any) -> float:
+    """Signed distance of the *true* vehicle (the plant's lengths: the mismatched trailer) at
+    the start to the scenario's yard (+inf without one): a start that overlaps already is not
+    the closed loop's contact."""
+    from scenarios import plant
+    from scenarios.spec.yard_build import build_yard
+    from vehicle.distance import yard_signed_distances
+
+    yard = build_yard(scenario)
+    if yard is None or yard.is_empty:
+        return math.inf
+    truck = plant(scenario)
+    return float(yard_signed_distances(truck.state[None, :], truck.true_params, yard).min())
+
+
 def _track_record(mapping: dict[str, Any]) -> dict[str, Any]:
-    """Plan and drive one case through the normal pipeline; the driven clearance's verdicts."""
+    """Plan and drive one case through the normal pipeline; the driven clearance's verdicts.
+    A start where the true vehicle already overlaps the yard is recorded as
+    ``start_overlaps`` (not driven), never as contact."""
     from scenarios import load_mapping, run_scenario
 
     scenario = load_mapping(mapping, mapping["name"])
     t0 = time.perf_counter()
-    outcome = run_scenario(scenario)
     allowance = float(getattr(scenario.tracker, "clearance_allowance_m", DEFAULT_ALLOWANCE_M))
     need = scenario.yard.clearance_m - allowance if scenario.yard is not None else math.nan
+    at_start = start_clearance(scenario)
+    if at_start < 0.0:
+        return {"status": "start_overlaps", "parked": False, "contact": None,
+                "driven_clearance_m": None, "required_clearance_m": need,
+                "start_clearance_m": at_start, "clearance_kept": None, "nearest": None,
+                "failed_checks": [],
+                "reason": f"the true vehicle (trailer x{_trailer_scale(mapping):g}) overlaps the "
+                          f"yard at the start by {-at_start:.3f} m: not driven",
+                "time_s": time.perf_counter() - t0}
+    outcome = run_scenario(scenario)
     report = outcome.tracking.clearance if outcome.tracking is not None else None
     driven = float(report.min_m) if report is not None else math.nan
     checks = outcome.tracking.checks if outcome.tracking is not None else {}
@@ -112,10 +141,16 @@ def _track_record(mapping: dict[str, Any]) -> dict[str, Any]:
             "contact": bool(report.contact) if report is not None else None,
             "driven_clearance_m": driven if math.isfinite(driven) else None,
             "required_clearance_m": need,
+            "start_clearance_m": at_start if math.isfinite(at_start) else None,
             "clearance_kept": bool(driven >= need) if report is not None else None,
             "nearest": report.obstacle if report is not None else None,
             "failed_checks": sorted(k for k, ok in checks.items() if not ok),
             "reason": outcome.reason, "time_s": time.perf_counter() - t0}
+
+
+def _trailer_scale(mapping: dict[str, Any]) -> float:
+    plant = mapping.get("plant") or {}
+    return float((plant.get("mismatch") or {}).get("trailer_wheelbase_scale", 1.0))
 
 
 def _run_job(held: list[Any], kind: str, mapping: dict[str, Any]) -> dict[str, Any]:
@@ -404,11 +439,17 @@ def track_summary(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Contact, parked, and the driven clearance against clearance − allowance."""
     tracks = [r for r in records if r["variant"].startswith("track")]
     parked = [r for r in tracks if r.get("parked")]
+    kept = [r["driven_clearance_m"] for r in parked if r.get("driven_clearance_m") is not None]
     return {"cases": len(tracks), "parked": len(parked),
             "driven": sum(r.get("contact") is not None for r in tracks),
             "contact": sum(bool(r.get("contact")) for r in tracks),
+            "start_overlaps": sum(r["status"] == "start_overlaps" for r in tracks),
+            "stopped_for_clearance": sum(r["status"] == "stopped_for_clearance"
+                                         for r in tracks),
+            "not_parked": sum(r["status"] == "not_parked" for r in tracks),
             "parked_below_required_clearance": sum(r.get("clearance_kept") is False
                                                    for r in parked),
+            "parked_min_driven_clearance_m": min(kept) if kept else None,
             "statuses": dict(Counter(str(r["status"]) for r in tracks).most_common()),
             "driven_clearance_m": percentiles([r.get("driven_clearance_m") for r in tracks])}
 
@@ -417,7 +458,7 @@ _COLUMNS = ("yard", "variant", "status", "success", "length_m", "legs", "clearan
             "cpu_s", "stall_width_m", "apron_depth_m", "neighbours", "posts", "start_kind",
             "start_side", "reason")
 _TRACK_COLUMNS = ("yard", "variant", "status", "parked", "contact", "driven_clearance_m",
-                  "required_clearance_m", "clearance_kept", "nearest", "failed_checks",
+                  "required_clearance_m", "start_clearance_m", "clearance_kept", "nearest", "failed_checks",
                   "time_s", "reason")
 
 
@@ -462,6 +503,11 @@ def print_summary(s: dict[str, Any], t: dict[str, Any] | None) -> None:
               f"contact {t['contact']}, parked below clearance − allowance "
               f"{t['parked_below_required_clearance']}; driven clearance "
               f"{_fmt(t['driven_clearance_m']).replace(' s', ' m')}")
+        least = t.get("parked_min_driven_clearance_m")
+        print(f"  start overlaps (true vehicle) {t.get('start_overlaps', 0)}, stopped for "
+              f"clearance {t.get('stopped_for_clearance', 0)}, not parked "
+              f"{t.get('not_parked', 0)}; least driven clearance of a parked case "
+              + ("—" if least is None else f"{least:.3f} m"))
         print("  statuses: " + ", ".join(f"{k} {v}" for k, v in t["statuses"].items()))
 
 

@@ -22,7 +22,8 @@ per step (acceleration). Constraints, by name:
   every corner p of the body's rectangle keeps n·p − offset + s >= 0, with the line (n,
   offset) a parameter chosen per step from the predicted motion (the previous solution
   shifted; the reference on a phase's first step, :mod:`tracker.keep_clear`) and
-  s >= 0 a slack shared by the four corners, priced ρ s in the cost (an exact ℓ1 penalty:
+  s >= 0 a slack shared by the four corners, priced ρ s in the cost (at the last stage
+  ``clearance_terminal_factor`` ρ s, beside the terminal weights; an exact ℓ1 penalty:
   the constraint holds whenever it can, and the QP is never infeasible); the row also asks
   for the motion to the next stage, τ_k |v_{k−1}| with the parameter τ_k (``travel``, per
   stage and body: half the farthest body point's travel per metre and step, so that the
@@ -116,6 +117,9 @@ class Formulation:
         self.linear_cost = np.zeros(self.nw)
         """c of the cost's linear part c·w: the slacks' ℓ1 price."""
         self.linear_cost[self.w_slack:] = settings.clearance_penalty
+        # The terminal weights are an order above the stage weights: at the horizon's end the
+        # tracking error's price can exceed ρ, and the ℓ1 penalty is exact only above it.
+        self.linear_cost[self.islack[-1].ravel()] *= settings.clearance_terminal_factor
         self.objective = ca.sumsqr(self.residuals) + ca.dot(ca.DM(self.linear_cost), self.w)
         self.cost = ca.Function("cost", [self.w, self.p], [self.objective])
         self.g_function = ca.Function("g", [self.w, self.p], [self.g])

@@ -271,7 +271,7 @@ class TrackerSettings:
     clearance_pieces: int = 2
     """Separating lines per body and horizon stage: the nearest pieces of the yard (0: the
     NMPC keeps no distance)."""
-    clearance_step_travel: float = 0.5
+    clearance_step_travel: float = 0.75
     """Share f in [0, 1] of the motion between the NMPC's stages its rows allow for: each
     stage's rows also ask for f times half the farthest body point's travel over a step
     (from the speed, a decision, and the curvature and hitch the step can reach;
@@ -281,6 +281,10 @@ class TrackerSettings:
     clearance_penalty: float = 1000.0
     """Price of a metre of clearance given up in the NMPC's cost (the slack's exact ℓ1
     penalty; large enough that the distance is kept whenever it can be)."""
+    clearance_terminal_factor: float = 3.0
+    """The horizon's last stage prices a metre given up at this multiple of
+    clearance_penalty (>= 1): the terminal weights, an order above the stage weights, would
+    otherwise outbid the penalty there and the plan's end run into an obstacle."""
     safety_monitor: bool = True
     """Each step certify the clearance of the predicted horizon (the plan's inputs on the
     model, from the measured state) and of a stop braked from the next state; when either
@@ -361,6 +365,8 @@ class TrackerSettings:
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ValueError(f"{owner}.clearance_pieces must be an integer >= 0, got {n!r}")
         _finite(owner, "clearance_step_travel", self.clearance_step_travel, minimum=0.0)
+        _finite(owner, "clearance_terminal_factor", self.clearance_terminal_factor,
+                minimum=1.0)
         if self.clearance_step_travel > 1.0:
             raise ValueError(f"{owner}.clearance_step_travel must be in [0, 1], "
                              f"got {self.clearance_step_travel!r}")

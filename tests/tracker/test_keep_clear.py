@@ -12,7 +12,7 @@ import pytest
 from tests.tracker.conftest import start_state, straight_path
 from tracker.closed_loop import run
 from tracker.formulation import Formulation
-from tracker.keep_clear import INACTIVE_LINE
+from tracker.keep_clear import INACTIVE_LINE, KeepClear
 from tracker.nmpc import NmpcTracker
 from tracker.reference import Reference, Slot
 from tracker.settings import TrackerSettings
@@ -152,7 +152,11 @@ def test_bad_plant_lag_or_delay_names_the_key(params: VehicleParams, key: str) -
 @pytest.mark.parametrize(("key", "value"), [("replan", "sometimes"), ("clearance_pieces", -1),
                                             ("clearance_allowance_m", -0.1),
                                             ("clearance_penalty", 0.0),
-                                            ("safety_monitor", "yes")])
+                                            ("safety_monitor", "yes"),
+                                            ("clearance_step_travel", -0.1),
+                                            ("clearance_step_travel", 1.5),
+                                            ("clearance_step_travel", "half"),
+                                            ("clearance_terminal_factor", 0.5)])
 def test_bad_tracker_keys_name_the_key(key: str, value: object) -> None:
     with pytest.raises(ValueError, match=key):
         TrackerSettings(**{key: value})  # type: ignore[arg-type]
@@ -179,3 +183,88 @@ def test_a_formulation_without_lines_has_no_clearance_rows(params: VehicleParams
                     TrackerSettings().limits(params))
     rows = f.constraint_groups["clearance"]
     assert rows.stop == rows.start and f.nw == f.w_slack
+
+
+@pytest.mark.parametrize("phase", ["forward", "reverse"])
+def test_each_row_asks_for_the_travel_to_its_stage_whichever_way_the_truck_drives(
+        params: VehicleParams, phase: str) -> None:
+    tracker = NmpcTracker(params, TrackerSettings(solver="rti"))
+    f = tracker.formulation
+    p, _ = _line_window(tracker)
+    travel = np.full((f.N, 2), 0.05)
+    moved = p.copy()
+    f.pack(moved, p[f.slices["x0"]], 0.0, _line_window_ref(tracker), phase,
+           np.asarray(params.lengths), _lines_of(f, p), travel)
+    w = f.initial_guess(moved)
+    speed = 1.5 if phase == "forward" else -1.0
+    w[f.iu[:, 0]] = speed
+    rows = f.constraint_groups["clearance"]
+    zero = moved.copy()
+    zero[f.slices["travel"]] = 0.0
+    g = np.asarray(f.g_function(w, moved)).ravel()[rows]
+    g0 = np.asarray(f.g_function(w, zero)).ravel()[rows]
+    # Every row is lowered by travel |v| (0.05 per m/s), forward or back.
+    assert np.allclose(g0 - g, 0.05 * abs(speed))
+
+
+def _line_window_ref(tracker: NmpcTracker) -> object:
+    ref = Reference(straight_path(0.0, 0.0, 0.0, 30.0), Slot(40.0, 0.0, 0.0, 3.6, 16.0),
+                    tracker.params, tracker.settings)
+    return ref.phase("forward", np.zeros(5)).window(8.0, tracker.N, tracker.dt)
+
+
+def _lines_of(f: Formulation, p: np.ndarray) -> np.ndarray:
+    return p[f.slices["lines"]].reshape(f.N, 2, f.n_pieces, 3)
+
+
+def test_the_travel_bounds_how_far_any_corner_moves_over_the_steps_next_to_a_stage(
+        params: VehicleParams) -> None:
+    # The bound the rows' allowance rests on: over a step at speed v with the steering
+    # rate anywhere within its limit, no corner of either body moves farther than
+    # 2 travel / (f dt) |v| dt.
+    settings = TrackerSettings()
+    limits = settings.limits(params)
+    dt, share = settings.dt_s, 0.5
+    post = Yard(obstacles=(POST,))
+    keep = KeepClear(params, post, 2, 0.2, (dt, limits, share))
+    rng = np.random.default_rng(3)
+    n = 12
+    for _ in range(20):
+        v = float(rng.uniform(-limits.reverse_speed_mps, limits.forward_speed_mps))
+        rates = rng.uniform(-1, 1, n) * limits.max_steer_rate_radps
+        x = np.array([0.0, 0.0, 0.3, 0.3 - rng.uniform(-0.6, 0.6),
+                      rng.uniform(-0.5, 0.5) * limits.max_steer_rad])
+        states = [x]
+        for r in rates:
+            nxt = np.asarray(rk4_step(states[-1], np.array([v, r]), params.lengths, dt),
+                             dtype=float).reshape(-1)
+            nxt[4] = np.clip(nxt[4], -limits.max_steer_rad, limits.max_steer_rad)
+            states.append(nxt)
+        st = np.array(states)
+        travel = keep.travel(st, params.lengths)  # (n, 2): stages 1..n
+        corners = keep.corners(st, params.lengths)  # (n+1, 2, 4, 2)
+        moved = np.linalg.norm(np.diff(corners, axis=0), axis=-1).max(axis=-1)  # (n, 2)
+        bound = 2 * travel / (share * dt) * abs(v) * dt
+        # the step into stage k (k = 1..n) is bounded by stage k's travel
+        assert np.all(moved <= bound + 1e-9)
+        # and the step out of stage k by it too (the last stage: as the one before)
+        assert np.all(moved[1:] <= bound[:-1] + 1e-9)
+
+
+def test_without_a_share_the_rows_hold_at_the_stages_only(params: VehicleParams) -> None:
+    yard = Yard(obstacles=(POST,))
+    tracker = NmpcTracker(params, TrackerSettings(solver="rti", clearance_step_travel=0.0))
+    tracker.set_yard(yard)
+    assert tracker.keep_clear is not None and tracker.keep_clear.between is None
+    ref = Reference(PATH, SLOT, params, tracker.settings, yard=yard)
+    window = ref.phase("forward", start_state(PATH)).window(0.0, tracker.N, tracker.dt)
+    lines, travel = tracker.keep_clear.rows(window, params.lengths)
+    assert np.all(travel == 0.0)
+    shared = NmpcTracker(params, TrackerSettings(solver="rti"))
+    shared.set_yard(yard)
+    assert shared.keep_clear is not None
+    more, travel = shared.keep_clear.rows(window, params.lengths)
+    assert np.all(travel > 0.0)
+    active = lines[..., 2] != INACTIVE_LINE[2]
+    # the offsets carry the share of the acceleration within a step (a_max dt), no more
+    assert np.all(more[..., 2][active] >= lines[..., 2][active])
