@@ -458,8 +458,8 @@ _COLUMNS = ("yard", "variant", "status", "success", "length_m", "legs", "clearan
             "cpu_s", "stall_width_m", "apron_depth_m", "neighbours", "posts", "start_kind",
             "start_side", "reason")
 _TRACK_COLUMNS = ("yard", "variant", "status", "parked", "contact", "driven_clearance_m",
-                  "required_clearance_m", "start_clearance_m", "clearance_kept", "nearest", "failed_checks",
-                  "time_s", "reason")
+                  "required_clearance_m", "start_clearance_m", "clearance_kept", "nearest",
+                  "failed_checks", "time_s", "reason")
 
 
 def _write_csv(path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> None:
