@@ -7,8 +7,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import pytest
-
 from scenarios.cli import main
 
 NOISE = ("plant.noise.position_m=0.02", "plant.noise.heading_deg=0.2")
@@ -48,14 +46,11 @@ def test_parked_rigs_beside_wider_stalls_from_the_right(tmp_path: Path) -> None:
         assert r["plan"]["clearance_m"] >= 0.3
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 20: with the NMPC's clearance rows seed 2 ends parked without the settle (final "
-    "hitch 1.83 deg, inside the 2 deg tolerance), so the case no longer exercises it; no other "
-    "seed was searched yet (the settle has its own tests in tests/tracker/test_settle.py)"))
 def test_noise_ends_with_the_hitch_settled_in_the_stall(tmp_path: Path) -> None:
-    # this seed's noise leaves the tractor 2.02° to the trailer at the stop (tolerance 2°):
-    # without the settling shuffle it fails the hitch check, with it every check passes
-    records = _study(tmp_path / "settle", (*NOISE, "plant.seed=2"),
+    # this seed's noise leaves the tractor more than 2° to the trailer at the stop (the
+    # tolerance): without the settling shuffle it fails the hitch check, with it every check
+    # passes
+    records = _study(tmp_path / "settle", (*NOISE, "plant.seed=7"),
                      "tracker.settle_hitch_deg=0,1.5")
     off, on = records
     assert off["status"] == "not_parked" and off["tracking"]["checks"]["hitch"] is False
