@@ -11,10 +11,11 @@ import pytest
 from planner.search import SearchSettings, search_alley
 from planner.search.motion import integrate
 from planner.settings import PlanTask
+from tests.planner.conftest import boxed_in_yard
 from vehicle.clearance import certify_path_clearance
 from vehicle.kinematics import rk4_step
 from vehicle.params import VehicleParams
-from vehicle.yard import Obstacle, Slot, Yard, box_polygon, dock_yard
+from vehicle.yard import Obstacle, Slot, Yard, dock_yard
 
 V = VehicleParams()
 SLOT = Slot(0.0, 0.0, 90.0, 3.6, 16.0)
@@ -112,12 +113,7 @@ def test_mirrored_yard_gives_the_mirrored_path(near_stall: tuple) -> None:
 
 def test_walled_in_start_is_search_exhausted() -> None:
     x, y, h = -20.0, 22.0, 0.0
-    walls = [Obstacle("ahead", box_polygon(x + 7.5, y, 0, 1.0, 8.0)),
-             Obstacle("behind", box_polygon(x - 15.0, y, 0, 1.0, 8.0)),
-             Obstacle("left", box_polygon(x - 3.5, y + 2.4, 0, 24.0, 1.0)),
-             Obstacle("right", box_polygon(x - 3.5, y - 2.4, 0, 24.0, 1.0))]
-    yard = dock_yard(SLOT, clearance_m=0.3, apron_depth_m=36.0, apron_half_width_m=30.0,
-                     obstacles=walls)
+    yard = boxed_in_yard(SLOT, x, y)
     res = search_alley(_task(x, y, h, yard), FAST, max_cusps=3)
     assert res.status == "exhausted"
     assert res.proven and res.expanded == 0     # the distance map: the rear axle is boxed in

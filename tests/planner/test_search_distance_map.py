@@ -15,6 +15,7 @@ from shapely.geometry import Polygon
 from planner.search import SearchSettings, search_alley, task_distance_map
 from planner.search.distance_map import DistanceMap, axle_radius, build_distance_map
 from planner.settings import PlanTask
+from tests.planner.conftest import boxed_in_yard
 from vehicle.params import VehicleParams
 from vehicle.yard import Obstacle, Slot, Yard, box_polygon, dock_yard
 
@@ -176,12 +177,7 @@ def test_a_boxed_in_start_is_a_proven_verdict_before_any_solve() -> None:
     from planner import Planner, PlanSettings
 
     x, y = 5.0, 24.0
-    walls = [Obstacle("ahead", box_polygon(x + 7.5, y, 0, 1.0, 8.0)),
-             Obstacle("behind", box_polygon(x - 15.0, y, 0, 1.0, 8.0)),
-             Obstacle("left", box_polygon(x - 3.5, y + 2.4, 0, 24.0, 1.0)),
-             Obstacle("right", box_polygon(x - 3.5, y - 2.4, 0, 24.0, 1.0))]
-    yard = dock_yard(SLOT, clearance_m=0.3, apron_depth_m=36.0, apron_half_width_m=30.0,
-                     obstacles=walls)
+    yard = boxed_in_yard(SLOT, x, y)
     res = Planner(PlanSettings(manoeuvre="alley-dock")).plan(_task(x, y, 0.0, yard))
     assert res.status == "infeasible" and res.verdict == "proven"
     assert res.iterations == 0

@@ -10,7 +10,7 @@ import pytest
 
 from tracker.nmpc import NmpcTracker
 from tracker.reference import PhaseReference, Reference, SampledPath, Slot
-from tracker.results import StepResult
+from tracker.results import BackendResult, StepResult
 from tracker.settings import TrackerSettings
 from vehicle.params import VehicleParams
 
@@ -67,3 +67,21 @@ def drive_line(tracker: NmpcTracker, path: SampledPath, slot: Slot, n: int,
         out.append(sr)
         v = float(sr.u[0])
     return phase, out, x
+
+
+class DyingBackend:
+    """``nmpc``'s backend until its ``after``-th solve, then a failure every step (the warm
+    start returned as the iterate): how a run that the solver gives up on is made."""
+
+    def __init__(self, nmpc: NmpcTracker, after: int = 30) -> None:
+        self.nmpc, self.real, self.after, self.calls = nmpc, nmpc.backend, after, 0
+
+    def solve(self, *args: object) -> BackendResult:
+        self.calls += 1
+        if self.calls >= self.after:
+            guess = self.nmpc.formulation.warm_start(*args)
+            return BackendResult(guess, False, "Infeasible_Problem_Detected", 7, guess)
+        return self.real.solve(*args)
+
+    def reset(self) -> None:
+        self.real.reset()

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from tests.tracker.conftest import start_state, straight_path
+from tests.tracker.conftest import DyingBackend, start_state, straight_path
 from tracker.backends import BackendResult
 from tracker.closed_loop import TrackingError, run
 from tracker.nmpc import NmpcTracker
@@ -143,21 +143,8 @@ def test_injected_failures_fall_back_and_are_counted(params: VehicleParams,
 
 def test_too_many_failures_stop_the_truck(params: VehicleParams, ipopt_tracker: NmpcTracker,
                                           monkeypatch: pytest.MonkeyPatch) -> None:
-    real = ipopt_tracker.backend
-    calls = {"n": 0}
-
-    class Dying:
-        def solve(self, *args: Any) -> BackendResult:
-            calls["n"] += 1
-            if calls["n"] >= 30:  # at speed by then
-                guess = ipopt_tracker.formulation.warm_start(*args)
-                return BackendResult(guess, False, "Infeasible_Problem_Detected", 7, guess)
-            return real.solve(*args)
-
-        def reset(self) -> None:
-            real.reset()
-
-    monkeypatch.setattr(ipopt_tracker, "backend", Dying())
+    # failing from the 30th solve on: at speed by then
+    monkeypatch.setattr(ipopt_tracker, "backend", DyingBackend(ipopt_tracker, after=30))
     result = _forward_only(params, ipopt_tracker)
     assert result.status == "stopped_after_failures"
     assert not result.success and not result.parked

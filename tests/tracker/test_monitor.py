@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 import tracker.drive
-from tests.tracker.conftest import start_state, straight_path
-from tracker.backends import BackendResult
+from tests.tracker.conftest import DyingBackend, start_state, straight_path
 from tracker.closed_loop import run
 from tracker.monitor import SafetyMonitor
 from tracker.nmpc import NmpcTracker
@@ -211,20 +210,8 @@ def test_after_too_many_solver_failures_the_truck_drives_the_stop_certified_last
     ref = Reference(path, Slot(0.0, 0.0, 90.0, 3.6, 16.0), params, settings,
                     yard=Yard(obstacles=(post,)))
     nmpc = NmpcTracker(params, settings)
-    real, calls = nmpc.backend, {"n": 0}
-
-    class Dying:
-        def solve(self, *args: object) -> BackendResult:
-            calls["n"] += 1
-            if calls["n"] >= 30:  # at speed by then
-                guess = nmpc.formulation.warm_start(*args)
-                return BackendResult(guess, False, "Infeasible_Problem_Detected", 7, guess)
-            return real.solve(*args)
-
-        def reset(self) -> None:
-            real.reset()
-
-    monkeypatch.setattr(nmpc, "backend", Dying())
+    # failing from the 30th solve on: at speed, in the first turn
+    monkeypatch.setattr(nmpc, "backend", DyingBackend(nmpc, after=30))
     result = run(ref, nmpc, Plant(params, start_state(path)))
     assert result.status == "stopped_after_failures"
     braking = np.flatnonzero(result.phase == "braking")
