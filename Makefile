@@ -25,9 +25,10 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy $(PACKAGES)
 
-# one worker per core; whole files per worker, so a module's planned fixtures are built once
+# one worker per core; whole files per worker, so a module's planned fixtures are built once;
+# the slowest tests are listed, to keep the suite within its budget
 pytest: $(STAMP)
-	$(BIN)/pytest -q -n auto --dist loadfile
+	$(BIN)/pytest -q -n auto --dist loadfile --durations=15
 
 notebooks: $(STAMP)
 	CI=$${CI:-1} $(BIN)/python notebooks/run_notebooks.py

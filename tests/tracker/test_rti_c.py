@@ -199,6 +199,7 @@ def _line_steps(tracker: NmpcTracker, params: VehicleParams, bad: str, n: int = 
 
 
 @pytest.mark.parametrize("bad", ["measurement", "plan"])
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # the NaN fed in
 def test_nan_faults_are_handled_like_rti(bad: str, params: VehicleParams,
                                          c_and_python: tuple[NmpcTracker, NmpcTracker]) -> None:
     c_steps, py_steps = (_line_steps(t, params, bad) for t in c_and_python)
