@@ -184,12 +184,11 @@ seeds are the fallback where the search found nothing or its seed did not certif
 the hand seeds first."""
 
 
-def _leg_counts(su: AlleySetup, sources: tuple[SeedSource, ...]) -> list[int]:
+def _leg_counts(su: AlleySetup, found: SearchResult | None) -> list[int]:
     """The numbers of legs in the order they are tried: the search path's first when the
-    search is a source and found one (its shape is the likeliest to certify), then the
-    others fewest first."""
+    search (``found``: None when it is not a source) found one (its shape is the likeliest to
+    certify), then the others fewest first."""
     counts = list(range(2, su.settings.max_legs + 1))
-    found = searched(su) if search_seeds in sources else None
     if found is not None and found.found and len(found.legs) in counts:
         counts.remove(len(found.legs))
         counts.insert(0, len(found.legs))
@@ -242,7 +241,7 @@ def _fewest_legs(su: AlleySetup, sources: tuple[SeedSource, ...], t0: float) -> 
     if found is not None and found.proven:  # the distance map's proof: nothing to solve
         return unreachable(su.world, su.settings, found, t0)
     tries: list[Tried] = []
-    for legs in _leg_counts(su, sources):
+    for legs in _leg_counts(su, found):
         _LOG.info("alley dock: trying %d legs (of at most %d), %.1f s so far", legs,
                   su.settings.max_legs, time.perf_counter() - t0)
         tried = _try_legs(su, leg_directions(legs), sources)
@@ -251,7 +250,6 @@ def _fewest_legs(su: AlleySetup, sources: tuple[SeedSource, ...], t0: float) -> 
             fewer = _fewer_legs(su, tried)
             iterations = sum(tr.iterations for tr in tries) + (fewer.iterations if fewer else 0)
             return _certified(su, fewer or tried, iterations, t0)
-    found = searched(su) if search_seeds in sources else None
     return failed(su.world, su.settings, tries, sum(tr.iterations for tr in tries), t0, found)
 
 
