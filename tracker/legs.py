@@ -57,6 +57,10 @@ class Leg:
     """θ1 [rad]."""
     curvature: np.ndarray
     """Steering curvature [1/m]."""
+    lengths: tuple[float, float, float] | None = None
+    """(L0, a, L1) the leg was planned for: its trailer headings follow the hitch ODE with
+    these, so its trailer path is the trailer axle of these lengths (a re-plan at a cusp
+    plans for the estimated trailer). None: the reference's model lengths."""
 
     def __post_init__(self) -> None:
         if self.direction not in LEG_DIRECTIONS:
@@ -80,6 +84,17 @@ class Leg:
         for name, arr in arrays.items():
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        if self.lengths is not None:
+            L0, a, L1 = (float(v) for v in np.asarray(self.lengths, dtype=float).reshape(3))
+            if not (math.isfinite(a) and L0 > 0 and L1 > 0 and math.isfinite(L0 + L1)):
+                raise ValueError(f"Leg.lengths must be (L0 > 0, a, L1 > 0), finite; got "
+                                 f"{self.lengths!r}")
+            object.__setattr__(self, "lengths", (L0, a, L1))
+
+    def planned_for(self, default: tuple[float, float, float]) -> tuple[float, float, float]:
+        """The lengths the leg was planned for: :attr:`lengths`, else ``default`` (the
+        reference's model lengths)."""
+        return default if self.lengths is None else self.lengths
 
     @property
     def sign(self) -> int:
@@ -177,14 +192,17 @@ def leg_phase(reference: LegSource, index: int, state: Any) -> LegPhase:
 
     The dwell steers at rest from the measured steering angle to the leg's start curvature
     at half the rate limit; then the truck drives the leg's length at the direction's speed.
+    The phase's lengths are those the leg was planned for (:meth:`Leg.planned_for`), so its
+    trailer path is the plan's.
     """
     leg = reference.legs[index]
+    lengths = leg.planned_for(reference.lengths)
     st = np.asarray(state, dtype=float).reshape(-1)
-    L0 = reference.lengths[0]
+    L0 = lengths[0]
     rate = reference.params.max_steer_rate_radps
     dwell = abs(math.atan(L0 * float(leg.curvature[0])) - st[4]) / (0.5 * rate)
     speed = reference.forward_speed if leg.sign > 0 else reference.reverse_speed
     profile = SpeedProfile.trapezoid(leg.length, speed, reference.accel, dwell)
     end = {"x": float(leg.x[-1]), "y": float(leg.y[-1]),
            "heading": float(leg.tractor_heading[-1])}
-    return LegPhase(leg, index, profile, reference.lengths, end)
+    return LegPhase(leg, index, profile, lengths, end)

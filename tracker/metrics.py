@@ -224,8 +224,8 @@ def _reverse_lateral(axle: np.ndarray, reference: Reference) -> np.ndarray:
     or with legs the planned trailer-axle path of the reverse legs."""
     if not reference.legs:
         return np.asarray(np.abs(reference.slot.lateral(axle)))
-    planned = [trailer_axle(leg.states(leg.s), reference.lengths) for leg in reference.legs
-               if leg.direction == "reverse"]
+    planned = [trailer_axle(leg.states(leg.s), leg.planned_for(reference.lengths))
+               for leg in reference.legs if leg.direction == "reverse"]
     return np.min([point_to_polyline_distance(axle, p) for p in planned], axis=0)
 
 

@@ -77,12 +77,16 @@ def straighten_extension(result: PlanResult) -> float | None:
     return max(0.0, float(result.legs[0].length_m) - float(result.length_m))
 
 
-def tracker_legs(result: PlanResult) -> tuple[Leg, ...]:
-    """The plan's legs as the tracker's data (samples in driving order, both headings)."""
+def tracker_legs(result: PlanResult,
+                 lengths: tuple[float, float, float] | None = None) -> tuple[Leg, ...]:
+    """The plan's legs as the tracker's data (samples in driving order, both headings);
+    ``lengths``: the (L0, a, L1) they were planned for when not the scenario's vehicle (a
+    re-plan for the estimated trailer), so the tracker takes the trailer path from them."""
     return tuple(Leg(direction=leg.direction, s=leg.samples.s_m, x=leg.samples.x_m,
                      y=leg.samples.y_m, tractor_heading=leg.samples.tractor_heading_rad,
                      trailer_heading=leg.samples.trailer_heading_rad,
-                     curvature=leg.samples.curvature_per_m) for leg in result.legs)
+                     curvature=leg.samples.curvature_per_m, lengths=lengths)
+                 for leg in result.legs)
 
 
 def legs_path(legs: tuple[Leg, ...]) -> SampledPath:
@@ -150,11 +154,18 @@ def cusp_replanner(scenario: Scenario) -> Replanner:
         elapsed = time.perf_counter() - t0
         if not result.success:
             return ReplanOutcome(result.status, None, elapsed, result.reason)
-        return ReplanOutcome(REPLAN_ACCEPTED, tracker_legs(result), elapsed,
+        return ReplanOutcome(REPLAN_ACCEPTED, tracker_legs(result, _lengths_of(vehicle)),
+                             elapsed,
                              f"{len(result.legs)} leg(s) from the cusp, certified for trailer "
                              f"length {request.lengths[2]:.2f} m")
 
     return replan
+
+
+def _lengths_of(params: VehicleParams) -> tuple[float, float, float]:
+    """(L0, a, L1) of ``params`` as floats."""
+    L0, a, L1 = (float(v) for v in params.lengths)
+    return (L0, a, L1)
 
 
 def warm_legs(legs: tuple[Leg, ...]) -> tuple[WarmLeg, ...]:

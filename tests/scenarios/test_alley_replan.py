@@ -32,6 +32,7 @@ def test_the_replanner_gives_back_the_reverse_leg_at_the_planned_cusp() -> None:
     assert out.status == REPLAN_ACCEPTED, out.reason
     assert out.legs is not None and [leg.direction for leg in out.legs] == ["reverse"]
     assert float(out.legs[0].s[-1]) == pytest.approx(float(rev.s[-1]), rel=0.01)
+    assert out.legs[0].lengths == lengths  # the tracker takes its trailer path from these
     assert out.planning_time_s > 0.0
 
 
@@ -47,10 +48,15 @@ def test_a_bad_request_is_a_status_not_a_crash() -> None:
     assert out.status == "invalid_task" and out.legs is None
 
 
-def test_track_with_a_longer_trailer_records_the_cusp_replan_and_parks(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize("scale", [1.1, 0.9])
+def test_track_with_another_trailer_records_the_cusp_replan_and_parks(
+        scale: float, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A longer or shorter trailer: one re-plan at the cusp, and the truck parks (stop,
+    heading, clearance kept). A re-plan for the shorter trailer is driven to its own
+    trailer path: read with the nominal length it would end 1 m deeper in the stall."""
     summary_path = tmp_path / "s.json"
-    code = main(["track", "dock-alley", "--set", "plant.mismatch.trailer_wheelbase_scale=1.1",
+    code = main(["track", "dock-alley", "--set",
+                 f"plant.mismatch.trailer_wheelbase_scale={scale}",
                  "--out", str(tmp_path), "--json", str(summary_path)])
     text = capsys.readouterr().out
     assert code == 0 and "status   parked" in text

@@ -3,6 +3,7 @@ with the true vehicle's geometry."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,6 +13,7 @@ from tests.tracker.conftest import straight_path
 from tracker.closed_loop import parked_checks
 from tracker.legs import Leg, leg_phase
 from tracker.reference import Reference, Slot
+from tracker.retarget import RetargetedLeg
 from tracker.settings import TrackerSettings
 from vehicle.kinematics import trailer_axle
 from vehicle.params import VehicleParams
@@ -65,6 +67,44 @@ def test_reverse_leg_window_tracks_the_planned_trailer_axle() -> None:
     x, y = np.interp(phase.profile.distance, leg.s, leg.x), np.interp(
         phase.profile.distance, leg.s, leg.y)
     assert (phase.end["x"], phase.end["y"]) == pytest.approx((x, y))
+
+
+def test_a_leg_planned_for_another_trailer_keeps_its_own_trailer_path() -> None:
+    """A re-plan for an estimated (here 10 % shorter) trailer: the trailer path the tracker
+    drives to is the trailer axle of the lengths the leg was planned for, not of the
+    reference's nominal model (which would put it L1 − 0.9 L1 deeper into the stall)."""
+    params = VehicleParams()
+    L0, a, L1 = (float(v) for v in params.lengths)
+    short = (L0, a, 0.9 * L1)
+    leg = dataclasses.replace(_arc_leg("reverse"), lengths=short)
+    ref = Reference(leg.path(), Slot(), params, TrackerSettings(), legs=(leg,))
+    state = np.array([leg.x[0], leg.y[0], leg.tractor_heading[0], leg.trailer_heading[0],
+                      0.0])
+    phase = leg_phase(ref, 0, state)
+    assert phase.lengths == short
+    win = phase.window(phase.duration, 5, 0.1)
+    end = np.array([[leg.x[-1], leg.y[-1], leg.tractor_heading[-1], leg.trailer_heading[-1],
+                     0.0]])
+    np.testing.assert_allclose(win.trailer[:, :2], np.repeat(trailer_axle(end, short), 6, 0),
+                               atol=1e-9)
+    assert not np.allclose(win.trailer[:, :2], trailer_axle(end, ref.lengths), atol=0.5)
+    # The estimate equal to the leg's lengths leaves its reference as planned ...
+    same = RetargetedLeg(phase, lambda: np.array(short)).window(phase.duration / 2, 5, 0.1)
+    mid = phase.window(phase.duration / 2, 5, 0.1)
+    np.testing.assert_array_equal(same.tractor, mid.tractor)
+    # ... and another estimate re-shapes it about the same trailer path.
+    other = RetargetedLeg(phase, lambda: np.array((L0, a, L1))).window(phase.duration / 2, 5,
+                                                                        0.1)
+    np.testing.assert_array_equal(other.trailer, mid.trailer)
+    assert not np.allclose(other.tractor, mid.tractor)
+
+
+def test_leg_rejects_bad_lengths() -> None:
+    good = _arc_leg("reverse")
+    with pytest.raises(ValueError, match=r"Leg\.lengths must be"):
+        dataclasses.replace(good, lengths=(4.0, 0.3, -1.0))
+    with pytest.raises(ValueError, match=r"Leg\.lengths must be"):
+        dataclasses.replace(good, lengths=(4.0, math.nan, 10.0))
 
 
 def test_reference_legs_must_end_reversing() -> None:
