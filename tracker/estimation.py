@@ -40,7 +40,11 @@ class TrailerLengthEstimator:
     dt
         Control step [s] (the speed input is held over each step).
     window_steps
-        Steps per regression window (integration filters the heading noise).
+        Steps per regression window (integration filters the heading noise). The heading
+        noise enters a window's Δθ1 only at its two ends, so a longer window raises the
+        signal against it: the stop in the stall is only as good as the estimate (an error
+        in L1 moves the trailer axle by as much), and on a gently curved reverse leg short
+        windows leave the estimate centimetres off.
     forgetting
         Exponential forgetting factor per accepted window, in (0, 1].
     min_heading_change_rad
@@ -56,7 +60,7 @@ class TrailerLengthEstimator:
         the nominal length gives the nominal model exactly.
     """
 
-    def __init__(self, lengths: Any, dt: float, window_steps: int = 20,
+    def __init__(self, lengths: Any, dt: float, window_steps: int = 40,
                  forgetting: float = 0.995, min_heading_change_rad: float = 0.03,
                  bounds: tuple[float, float] = (0.75, 1.35), prior_windows: float = 3.0,
                  resolution_m: float = 0.01) -> None:
