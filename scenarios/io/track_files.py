@@ -12,7 +12,7 @@ from tracker.closed_loop import TrackResult
 
 TRAJECTORY_COLUMNS = ("t_s", "phase", "x_m", "y_m", "tractor_heading_rad", "trailer_heading_rad",
                       "steer_rad", "speed_mps", "steer_rate_radps", "solve_ms", "solver_status",
-                      "leg", "replan_status", "replan_planning_s")
+                      "leg", "replan_status", "replan_planning_s", "model_trailer_length_m")
 
 HTML_NAME = "view.html"
 """The interactive view (:mod:`scenarios.plots.interactive`) in a result directory."""
@@ -48,9 +48,17 @@ def write_trajectory(out: Path, result: TrackResult) -> Path:
             replan = replans.get(i)
             tail += (["", ""] if replan is None
                      else [replan.status, f"{replan.planning_time_s:.3f}"])
+            tail.append(_model_length(result, i))
             writer.writerow([f"{t:.3f}", tail[0], f"{x:.6f}", f"{y:.6f}", f"{th0:.8f}",
                              f"{th1:.8f}", f"{delta:.8f}", *tail[1:]])
     return path
+
+
+def _model_length(result: TrackResult, sample: int) -> str:
+    """The model's trailer length from a sample on (the online estimate; empty when the
+    result does not carry it)."""
+    lengths = result.model_trailer_length_m
+    return f"{float(lengths[sample]):.4f}" if sample < lengths.size else ""
 
 
 def _leg_of(result: TrackResult, step: int) -> int:

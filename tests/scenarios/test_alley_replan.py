@@ -77,3 +77,6 @@ def test_track_with_another_trailer_records_the_cusp_replan_and_parks(
     assert float(marked[0]["replan_planning_s"]) == pytest.approx(record["planning_time_s"],
                                                                  abs=1e-3)
     assert rows.index(marked[0]) == record["step"]
+    # the model's trailer length: nominal at the start, the estimate of the true one at the end
+    model = [float(r["model_trailer_length_m"]) for r in rows]
+    assert model[0] == 10.0 and abs(model[-1] - 10.0 * scale) <= 0.1
