@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from vehicle.clearance import ClearanceReport, certify_trajectory_clearance
-from vehicle.kinematics import dynamics, rk4_step
+from vehicle.kinematics import NX, lagged_dynamics, rk4, rk4_step
 from vehicle.params import VehicleParams
 from vehicle.yard import Yard
 
@@ -220,20 +222,30 @@ class SafetyMonitor:
         """The model's states from x0 under ``inputs``, each held over a step of
         ``substeps`` samples (steering kept inside its stop), and the commanded angle at
         each sample (what a lagging actuator follows)."""
-        out, cmds = [x0], [commanded]
-        dmax, tau, dt = self.params.max_steer_rad, self.steer_lag_s, self.dt / substeps
-        cmd = commanded
-        for u in np.repeat(inputs, substeps, axis=0):
-            if tau > 0.0:
-                x, cmd = _lagged_step(out[-1], cmd, u, lengths, dt, tau)
-            else:
-                x = np.asarray(rk4_step(out[-1], u, lengths, dt), dtype=float).reshape(-1)
-                cmd = float(x[4])
-            x[4] = min(max(x[4], -dmax), dmax)
-            cmd = min(max(cmd, -dmax), dmax)
-            out.append(x)
-            cmds.append(cmd)
-        return np.array(out), np.array(cmds)
+        n = len(inputs) * substeps
+        z0 = np.concatenate([x0, [commanded]])
+        if n == 0:
+            return z0[None, :NX].copy(), z0[NX:].copy()
+        roll = _rollout(self.dt / substeps, self.steer_lag_s, self.params.max_steer_rad, n)
+        z = np.asarray(roll(z0, np.repeat(inputs, substeps, axis=0).T, np.asarray(lengths)))
+        z = np.hstack([z0[:, None], z]).T
+        return z[:, :NX], z[:, NX]
+
+
+@lru_cache(maxsize=64)
+def _rollout(h: float, tau: float, dmax: float, n: int) -> ca.Function:
+    """``(z0, U (2, n), lengths) -> Z (6, n)``: n samples of length h of the shared model,
+    z = (state, commanded angle), each input held over its sample, the wheels (with a lag
+    tau > 0: following the commanded angle) and the command kept inside ±dmax."""
+    z, u, p = ca.SX.sym("z", NX + 1), ca.SX.sym("u", 2), ca.SX.sym("p", 3)
+    if tau > 0.0:
+        nxt = rk4(lambda w: lagged_dynamics(w, u, p, tau), z, h)
+    else:
+        x = rk4_step(z[:NX], u, p, h)
+        nxt = ca.vertcat(x, x[4])
+    clamp = ca.fmin(ca.fmax(nxt[4:], -dmax), dmax)
+    step = ca.Function("monitor_sample", [z, u, p], [ca.vertcat(nxt[:4], clamp)])
+    return step.mapaccum(n)
 
 
 def _steering_by_distance(inputs: np.ndarray, steer: np.ndarray,
@@ -243,21 +255,3 @@ def _steering_by_distance(inputs: np.ndarray, steer: np.ndarray,
     s = np.concatenate([[0.0], np.cumsum(np.abs(inputs[:, 0]) * dt)])
     keep = np.concatenate([[True], np.diff(s) > 1e-12])
     return s[keep], np.asarray(steer)[keep]
-
-
-def _lagged_step(x: np.ndarray, cmd: float, u: np.ndarray, lengths: tuple[float, ...],
-                 dt: float, tau: float) -> tuple[np.ndarray, float]:
-    """One RK4 step of the model with a first-order steering actuator (time constant tau)
-    following the commanded angle ``cmd``, which the input's rate moves."""
-    def f(z: np.ndarray) -> np.ndarray:
-        rate = (z[5] - z[4]) / tau
-        dx = np.asarray(dynamics(z[:5], np.array([u[0], rate]), lengths), dtype=float)
-        return np.concatenate([dx.reshape(-1), [u[1]]])
-
-    z = np.concatenate([x, [cmd]])
-    k1 = f(z)
-    k2 = f(z + dt / 2 * k1)
-    k3 = f(z + dt / 2 * k2)
-    k4 = f(z + dt * k3)
-    z = z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return z[:5], float(z[5])

@@ -15,7 +15,7 @@ SX/MX symbols, so the same source serves the NLP, the NMPC and the plant.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 import casadi as ca
@@ -72,17 +72,33 @@ def dynamics(x: Any, u: Any, lengths: Any) -> Any:
     return _pack([v * ca.cos(th0), v * ca.sin(th0), omega0, omega1, delta_dot], symbolic)
 
 
+def lagged_dynamics(z: Any, u: Any, lengths: Any, tau: Any) -> Any:
+    """Time derivative of the state with a first-order steering actuator.
+
+    ``z = (x, y, θ0, θ1, δ, δ_cmd)``: the commanded angle δ_cmd integrates the input's rate
+    u2 and the wheels follow it, δ̇ = (δ_cmd − δ) / tau. CasADi SX/MX only (the plant, the
+    safety monitor).
+    """
+    rate = (z[NX] - z[4]) / tau
+    return ca.vertcat(dynamics(z[:NX], ca.vertcat(u[0], rate), lengths), u[1])
+
+
+def rk4(f: Callable[[Any], Any], x: Any, h: float) -> Any:
+    """One explicit RK4 step of length h of the autonomous ODE ẋ = f(x)."""
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def rk4_step(x: Any, u: Any, lengths: Any, dt: float, substeps: int = 1) -> Any:
     """One explicit RK4 step of length ``dt`` (split into ``substeps``), input held constant."""
     h = dt / substeps
     symbolic = _is_symbolic(x, u, lengths)
     xk: Any = x if symbolic else np.asarray(x, dtype=float).reshape(-1)
     for _ in range(substeps):
-        k1 = dynamics(xk, u, lengths)
-        k2 = dynamics(xk + h / 2 * k1, u, lengths)
-        k3 = dynamics(xk + h / 2 * k2, u, lengths)
-        k4 = dynamics(xk + h * k3, u, lengths)
-        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xk = rk4(lambda w: dynamics(w, u, lengths), xk, h)
     return xk
 
 

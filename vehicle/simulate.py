@@ -18,7 +18,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from vehicle.kinematics import NU, NX, dynamics
+from vehicle.kinematics import NU, NX, dynamics, lagged_dynamics
 from vehicle.params import VehicleParams, check_nonnegative
 
 
@@ -86,8 +86,7 @@ def _build_lagged(rtol: float, atol: float) -> ca.Function:
     u = ca.SX.sym("u", NU)
     lengths = ca.SX.sym("lengths", 3)
     dt, tau = ca.SX.sym("dt"), ca.SX.sym("tau")
-    rate = (x[NX] - x[4]) / tau
-    ode = dt * ca.vertcat(dynamics(x[:NX], ca.vertcat(u[0], rate), lengths), u[1])
+    ode = dt * lagged_dynamics(x, u, lengths, tau)
     return ca.integrator("plant_lag", "cvodes",
                          {"x": x, "p": ca.vertcat(u, lengths, dt, tau), "ode": ode},
                          0.0, _GRID, {"abstol": atol, "reltol": rtol})
