@@ -125,6 +125,21 @@ def outside_pieces(boundary: Any) -> tuple[np.ndarray, ...]:
     return _cached_pieces(b.tobytes(), b.shape[0])
 
 
+def _convexes(polygons: list[np.ndarray]) -> Convexes:
+    """:meth:`Convexes.of` of the polygons, built once per distinct set (a yard is checked
+    at every control step)."""
+    arrays = [np.ascontiguousarray(np.asarray(p, dtype=float)) for p in polygons]
+    return _cached_convexes(tuple((a.tobytes(), a.shape[0]) for a in arrays))
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_convexes(key: tuple[tuple[bytes, int], ...]) -> Convexes:
+    conv = Convexes.of([np.frombuffer(b, dtype=float).reshape(n, 2) for b, n in key])
+    for array in vars(conv).values():
+        array.flags.writeable = False                # shared by every caller
+    return conv
+
+
 def _rectangles(body: BodyOutline, x: np.ndarray, y: np.ndarray,
                 heading: np.ndarray) -> Rectangles:
     shift = (body.front_m - body.rear_overhang_m) / 2
@@ -240,7 +255,7 @@ def yard_signed_distances(states: Any, params: VehicleParams, yard: Yard, *,
     pieces = () if yard.boundary is None else outside_pieces(yard.boundary)
     if not polygons and not pieces:
         return out
-    conv = Convexes.of([*polygons, *pieces])
+    conv = _convexes([*polygons, *pieces])
     for b, rect in enumerate(rects):
         walk = None if travel is None else np.asarray(travel, dtype=float)[b]
         values = _body(rect, conv, keep_within_m, walk)
