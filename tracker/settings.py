@@ -147,10 +147,16 @@ def _reverse_leg_weights() -> PhaseWeights:
     # A curved reverse leg: the planned hitch is the model's; a trailer of another length
     # needs another hitch on the same trailer path, so along the horizon only the trailer's
     # pose is weighed and the model picks the hitch; the terminal weights (the reverse
-    # phase's) still ask for the planned hitch and steering at the horizon's end.
+    # phase's) still ask for the planned hitch and steering at the horizon's end. The leg
+    # ends in the stall on a turn (the plan straightens the trailer only in its last
+    # metres), and the trailer heading at rest is held to a tolerance (0.6°) far tighter,
+    # as a share of the weight, than the lateral one (0.1 m): at the reverse phase's
+    # terminal weights the horizon's end traded heading for lateral offset and the trailer
+    # turned on past the slot line while the hitch came back to zero.
     rev = _reverse_weights()
     return PhaseWeights(Q_p=dataclasses.replace(rev.Q_p, hitch=0.0, steer=0.0), R_p=rev.R_p,
-                        Q_t=rev.Q_t, R_t=rev.R_t)
+                        Q_t=dataclasses.replace(rev.Q_t, trailer_heading=40000.0),
+                        R_t=rev.R_t)
 
 
 @dataclass(frozen=True)

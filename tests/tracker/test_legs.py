@@ -145,6 +145,9 @@ def test_for_legs_weights_reverse_legs_with_reverse_leg() -> None:
     assert legs.weights.forward == settings.weights.forward
     assert settings.weights.reverse != settings.weights.reverse_leg  # the paper's stay
     # Along the horizon the reverse leg leaves the hitch to the model; at its end it asks
-    # for the planned hitch as the paper's reverse does.
+    # for the planned hitch as the paper's reverse does, and holds the trailer heading
+    # harder (it ends at rest in the stall, turned no more than the heading tolerance).
+    leg_t, rev_t = settings.weights.reverse_leg.Q_t, settings.weights.reverse.Q_t
     assert settings.weights.reverse_leg.Q_p.hitch == 0.0
-    assert settings.weights.reverse_leg.Q_t == settings.weights.reverse.Q_t
+    assert leg_t.hitch == rev_t.hitch and leg_t.trailer_lateral == rev_t.trailer_lateral
+    assert leg_t.trailer_heading == 10 * rev_t.trailer_heading
