@@ -111,14 +111,16 @@ def _point_segment(px: Any, py: Any, ax: np.ndarray, ay: np.ndarray, bx: np.ndar
     return np.hypot(px - ax - t * ex, py - ay - t * ey)
 
 
+_CORNERS = np.array([[-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0], [1.0, 1.0]])
+"""The rectangle's corners as signs of its half-length and half-width."""
+
+
 def _gap(u: np.ndarray, v: np.ndarray, hl: float, hw: float) -> np.ndarray:
     """Gap between disjoint shapes from polygon vertices (M, P) in the rectangles' frames."""
     gap = np.hypot(np.maximum(np.abs(u) - hl, 0.0), np.maximum(np.abs(v) - hw, 0.0)).min(0)
-    un, vn = np.roll(u, -1, axis=0), np.roll(v, -1, axis=0)
-    for px in (-hl, hl):
-        for py in (-hw, hw):
-            gap = np.minimum(gap, _point_segment(px, py, u, v, un, vn).min(0))
-    return gap
+    un, vn = np.concatenate([u[1:], u[:1]]), np.concatenate([v[1:], v[:1]])
+    px, py = (_CORNERS * [hl, hw]).T[:, :, None, None]      # every corner at once: (4, 1, 1)
+    return np.minimum(gap, _point_segment(px, py, u, v, un, vn).min(axis=(0, 1)))
 
 
 def pair_signed_distance(rect: Rectangles, conv: Convexes, i: np.ndarray, k: np.ndarray,
