@@ -193,17 +193,15 @@ class SafetyMonitor:
             horizon.inputs, horizon.commanded if lagged else horizon.states[:, 4], dt)
         start = len(before) + 1
         states, cmds = self._roll(x0, cmd, np.vstack([before, first[None]]), lengths, self.substeps)
-        x, c = states[-1], float(cmds[-1])
+        now = float(cmds[-1]) if lagged else float(states[-1, 4])
         s = float(np.sum(np.abs(horizon.inputs[:start, 0]))) * dt
         out = [np.asarray(first, dtype=float)]
         for v in speeds:
             s += abs(float(v)) * dt
             target = min(max(float(np.interp(s, path_s, path_steer)), -dmax), dmax)
-            now = c if lagged else float(x[4])
             u = np.array([float(v), min(max((target - now) / dt, -rate), rate)])
             out.append(u)
-            states, cmds = self._roll(x, c, u[None], lengths, self.substeps)
-            x, c = states[-1], float(cmds[-1])
+            now = _steered(now, float(u[1]), dt / self.substeps, self.substeps, dmax)
         return np.array(out)
 
     def _certify(self, x0: np.ndarray, cmd: float, inputs: np.ndarray,
@@ -246,6 +244,15 @@ def _rollout(h: float, tau: float, dmax: float, n: int) -> ca.Function:
     clamp = ca.fmin(ca.fmax(nxt[4:], -dmax), dmax)
     step = ca.Function("monitor_sample", [z, u, p], [ca.vertcat(nxt[:4], clamp)])
     return step.mapaccum(n)
+
+
+def _steered(angle: float, rate: float, h: float, samples: int, dmax: float) -> float:
+    """The angle (or, with a lag, the command) after ``samples`` samples of length h at a
+    held steering rate, as :meth:`SafetyMonitor._roll` integrates it: the model's δ̇ (the
+    command's rate) is the input itself, so its RK4 stage slopes are all ``rate``."""
+    for _ in range(samples):
+        angle = min(max(angle + h / 6 * (rate + 2 * rate + 2 * rate + rate), -dmax), dmax)
+    return angle
 
 
 def _steering_by_distance(inputs: np.ndarray, steer: np.ndarray,
