@@ -27,10 +27,12 @@ fails is a proof, reported ``infeasible`` with its reason. For each number of le
    hitch and clearance certified along the whole manoeuvre, the steering at each cusp
    against ``cusp_steering``, the end checked against the slot.
 4. A shortfall tightens (blocking pieces added to every leg, else the margin raised by the
-   clearance shortfall; curvature/sharpness margins shrunk) and re-solves warm, a few rounds.
-   What still fails goes to the next seed, then to one more leg; after the last,
-   ``infeasible`` (or ``solver_failed``) with each number of legs' reason, never a silent
-   success.
+   clearance shortfall; curvature/sharpness margins shrunk; an end that the certified
+   trailer misses by a little moves the OCP's end target against the miss, then refines the
+   grid) and re-solves warm, a few rounds.
+   What still fails goes to the next seed, then to one more leg; after the last, or once the
+   plan's :data:`ITERATION_BUDGET` is spent, ``infeasible`` (or ``solver_failed``) with each
+   number of legs' reason, never a silent success.
 
 The stages (:mod:`planner.manoeuvres.alley_stages`) are functions from one frozen value
 object to the next: seed → :func:`~planner.manoeuvres.alley_stages.attempt` (the bounds
@@ -119,8 +121,9 @@ from planner.result import PlanResult, PlanStatus
 from planner.search import SearchResult, SearchSettings, search_alley
 from planner.settings import PlanSettings, PlanTask
 
-__all__ = ["ALLEY_INTERVALS", "END_POS_TOL_M", "PRUNE_M", "SEED_SOURCES", "AlleyEnd",
-           "SeedSource", "alley_end_errors", "hand_seeds", "plan_alley", "solve_attempt"]
+__all__ = ["ALLEY_INTERVALS", "END_POS_TOL_M", "ITERATION_BUDGET", "PRUNE_M", "SEED_SOURCES",
+           "AlleyEnd", "SeedSource", "alley_end_errors", "hand_seeds", "plan_alley",
+           "solve_attempt"]
 
 PER_LEG_PIECES = True
 """With one cusp each leg's OCP constrains the pieces near that leg's seed (False: every leg
@@ -172,8 +175,11 @@ def search_seeds(su: AlleySetup, directions: tuple[float, ...]) -> Iterator[Seed
     t = su.task
     start = np.array([0.0, 0.0, t.start_heading_rad + (0.0 if d0 > 0 else math.pi),
                       d0 * t.start_curvature * t.min_radius_m, t.start_hitch_rad])
-    yield replace(search_seed(found, su.offset, t.min_radius_m, ALLEY_INTERVALS, start)[0],
-                  source="search")
+    sd = search_seed(found, su.offset, t.min_radius_m, ALLEY_INTERVALS, start, su.sigmas)[0]
+    # the path keeps the clearance at its samples: its lines are separating axes already;
+    # from the centroid lines IPOPT may still find another (local) answer where those fail
+    yield replace(sd, source="search", separated=True)
+    yield replace(sd, source="search")
 
 
 SEED_SOURCES: tuple[SeedSource, ...] = (search_seeds, hand_seeds)
@@ -316,14 +322,31 @@ def _keep(problems: Problems, certified: CertifiedAlley) -> None:
         problems.certified[:] = kept[:REUSE_KEPT]
 
 
+ITERATION_BUDGET = 1500
+"""IPOPT iterations one plan may spend over all its seeds: once spent, no further seed is
+tried and the plan ends with the optimiser's verdict (``optimiser_failed``, never a proof).
+A seed that certifies takes a few hundred; what keeps failing past this rarely certifies
+later, and a verdict in seconds is worth more than one in minutes."""
+
+
+def _spent(su: AlleySetup, more: int = 0) -> int:
+    """The IPOPT iterations this plan has spent (``more`` added first)."""
+    su.memo["iterations"] = su.memo.get("iterations", 0) + more
+    return int(su.memo["iterations"])
+
+
 def _try_legs(su: AlleySetup, directions: tuple[float, ...], sources: tuple[SeedSource, ...]
               ) -> Tried:
     """Per source, its seeds for legs of ``directions`` until one solves (certified or not);
-    the next source only when none certified (a source's fallback)."""
+    the next source only when none certified (a source's fallback); no seed once the plan's
+    :data:`ITERATION_BUDGET` is spent."""
     tried = Tried(len(directions))
     for src in sources:
         for sd in src(su, directions):
+            if _spent(su) >= ITERATION_BUDGET:
+                return replace(tried, stopped=True)
             one = _solve_seed(su, sd, Tried(len(directions)))
+            _spent(su, one.iterations)
             tried = _merged(tried, one)
             if tried.certified:
                 return tried
@@ -340,18 +363,20 @@ def _merged(tried: Tried, one: Tried) -> Tried:
     return out.checked(*one.best) if one.best is not None else out
 
 
-def _solve_seed(su: AlleySetup, sd: Seed, tried: Tried, union: bool = False) -> Tried:
-    """One seed: the coarse solve, then the rounds of fine solve, certify and tighten.
-
-    With pieces per leg (:data:`PER_LEG_PIECES`, not ``union``) a leg that the solve moved
-    near a piece its seed was far from has gone through it unconstrained, and its answer is
-    no warm start: the seed is solved again with every leg's pieces on every leg.
-    """
+def _solve_seed(su: AlleySetup, sd: Seed, tried: Tried) -> Tried:
+    """One seed: the coarse solve, then the rounds of fine solve, certify and tighten
+    (:func:`_from_attempt`)."""
     # a pull-up's legs go far from their seeds (a few metres of back-and-forth become a leg
     # across the apron), so with more than one cusp every leg carries every leg's pieces
-    at = attempt(su, sd, union or not PER_LEG_PIECES or len(sd.directions) > 2)
-    start = sd
-    if COARSE_INTERVALS and not sd.solved:
+    return _from_attempt(su, attempt(su, sd, not PER_LEG_PIECES or len(sd.directions) > 2),
+                         tried)
+
+
+def _from_attempt(su: AlleySetup, at: Attempt, tried: Tried) -> Tried:
+    """The coarse solve from the attempt's seed (unless it is a solution already), then the
+    rounds (:func:`_rounds`)."""
+    start = at.seed
+    if COARSE_INTERVALS and not at.seed.solved:
         c = coarse(su, at)
         if c.seed is None:
             return tried.ran(c.sol, pieces_named(su, at.bounds))
@@ -375,7 +400,10 @@ def _rounds(su: AlleySetup, at: Attempt, start: Seed, tried: Tried) -> Tried:
         tight = tighten(su, bounds, out)
         grew = [len(c) for c in tight.bounds.chosen] != [len(c) for c in bounds.chosen]
         if not at.union and grew:
-            return _solve_seed(su, at.seed, tried, union=True)
+            # with pieces per leg (PER_LEG_PIECES) a leg the solve moved near a piece its
+            # seed was far from went through it unconstrained, and its answer is no warm
+            # start: the seed again, every leg keeping clear of every leg's pieces
+            return _from_attempt(su, attempt(su, at.seed, True), tried)
         if not tight.again or (at.seed.source == "search"
                                and tight.bounds.intervals > bounds.intervals):
             # a search seed whose solution parts from its certified motion hands over to

@@ -35,6 +35,9 @@ class Tried:
     iterations: int = 0
     seeds: int = 0
     """How many seeds were tried."""
+    stopped: bool = False
+    """Seeds were left untried: the plan's optimiser budget was spent
+    (:data:`planner.manoeuvres.alley.ITERATION_BUDGET`)."""
 
     @property
     def certified(self) -> bool:
@@ -118,6 +121,8 @@ def _why(tried: Tried, task: PlanTask) -> str:
         if rest:
             parts.append("certificates failed: " + ", ".join(rest))
         return head + "; ".join(parts)
+    if tried.seeds == 0 and tried.stopped:
+        return head + "not tried (the optimiser's budget for this plan was spent)"
     if tried.seeds == 0:
         return head + "nothing was tried (no starting shape for these legs)"
     kept = ", ".join(tried.kept) or "nothing"
@@ -131,7 +136,7 @@ def _attempts(tries: list[Tried]) -> list[dict[str, Any]]:
     return [{"legs": tr.legs, "seeds": tr.seeds,
              "solver_status": tr.last.return_status if tr.last is not None else "not_solved",
              "certified_short": tr.best is not None, "constrained": list(tr.kept),
-             "iterations": tr.iterations} for tr in tries]
+             "iterations": tr.iterations, "stopped": tr.stopped} for tr in tries]
 
 
 def _evidence(found: SearchResult | None) -> tuple[str, str, dict[str, Any]]:
@@ -172,9 +177,10 @@ def failed(task: PlanTask, settings: PlanSettings, tries: list[Tried], iteration
         out, sol = solved[0].best  # type: ignore[misc]
         res = result(task, settings, out, sol, "infeasible", head + tail, iterations, t0)
         return replace(res, verdict=verdict, verdict_details=details)
+    ran = [tr for tr in tries if tr.seeds]
     if clause:
         text = head + tail
-    elif all(tr.infeasible for tr in tries):
+    elif ran and all(tr.infeasible for tr in ran):
         text = head + ("; every attempt was locally infeasible: the apron is likely too "
                        "shallow for this start (not a proof).")
     else:

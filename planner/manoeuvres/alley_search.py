@@ -42,8 +42,16 @@ def _nodes(states: np.ndarray, direction: float, offset: np.ndarray, radius: flo
     return np.column_stack([x, y, phi, z, psi]), max(length, 1.0)
 
 
+def _inputs(nodes: np.ndarray, length: float, radius: float, sigma: float, n: int
+            ) -> np.ndarray:
+    """The inputs u = (dz/ds) / (σ·R_min) that take the nodes' z from one to the next (within
+    the bound): the seed's curvature and its input agree where the path's sharpness allows."""
+    return np.clip(np.diff(nodes[:, 3]) * n / (length * sigma * radius), -_Z_SEED, _Z_SEED)
+
+
 def search_seed(result: SearchResult, offset: np.ndarray, radius: float, n: int,
-                start: np.ndarray) -> tuple[Seed, tuple[float, ...]]:
+                start: np.ndarray, sigmas: dict[float, float] | None = None
+                ) -> tuple[Seed, tuple[float, ...]]:
     """The OCP seed of a found search path and its legs' directions.
 
     Parameters
@@ -58,6 +66,9 @@ def search_seed(result: SearchResult, offset: np.ndarray, radius: float, n: int,
         Intervals per leg.
     start
         The OCP's first node (x, y, φ, z, ψ), fixed.
+    sigmas
+        The sharpness bound per direction (+1, −1): with them the inputs follow the nodes'
+        curvature; without, zero.
     """
     legs: list[np.ndarray] = []
     lengths: list[float] = []
@@ -70,4 +81,6 @@ def search_seed(result: SearchResult, offset: np.ndarray, radius: float, n: int,
     legs[0][0] = start
     legs[-1][-1, 3] = 0.0
     directions = tuple(float(leg.direction) for leg in result.legs)
-    return Seed(legs, [np.zeros(n) for _ in legs], np.array(lengths), directions), directions
+    inputs = [np.zeros(n) if sigmas is None else _inputs(x, ln, radius, sigmas[d], n)
+              for x, ln, d in zip(legs, lengths, directions, strict=True)]
+    return Seed(legs, inputs, np.array(lengths), directions), directions

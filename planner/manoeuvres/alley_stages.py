@@ -30,8 +30,8 @@ from planner.settings import PlanSettings, PlanTask
 from vehicle.params import VehicleParams
 from vehicle.yard import BOUNDARY, Slot
 
-__all__ = ["ALLEY_INTERVALS", "COARSE_INTERVALS", "INFEASIBLE", "MARGIN_M", "PRUNE_M",
-           "AlleySetup", "Attempt", "Bounds", "Coarse", "Tightened", "Warm", "attempt",
+__all__ = ["ALLEY_INTERVALS", "COARSE_INTERVALS", "END_CORRECTIONS", "INFEASIBLE", "MARGIN_M",
+           "PRUNE_M", "AlleySetup", "Attempt", "Bounds", "Coarse", "Tightened", "Warm", "attempt",
            "certify", "coarse", "fine", "pieces_named", "setup", "tighten", "warm_start"]
 
 ALLEY_INTERVALS = 24
@@ -56,6 +56,9 @@ the restoration phase to conclude (300 iterations), a 4-leg probe that the fine 
 from the seed was given up; a coarse solve stopped here hands the seed to the fine OCP."""
 INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed")
 """IPOPT's verdicts that a problem is (locally) infeasible."""
+END_CORRECTIONS = 2
+"""Rounds that correct the end target by the certified trailer's end error before the grid is
+refined (:func:`tighten`)."""
 _MAX_INTERVALS = 2 * ALLEY_INTERVALS
 _HITCH_STEP_RAD = math.radians(0.5)
 _Z_MARGIN = 2e-4
@@ -102,6 +105,11 @@ class Bounds:
     margin: float = MARGIN_M
     z_max: float = 1.0 - _Z_MARGIN
     u_max: float = 1.0 - _U_MARGIN
+    end_shift: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Added to the OCP's end target (trailer axle x, y and heading, the OCP's frame): the
+    certified trailer's end error of an earlier round, corrected (:func:`tighten`)."""
+    corrections: int = 0
+    """Rounds whose end target was corrected so far."""
 
 
 @dataclass(frozen=True)
@@ -235,8 +243,10 @@ def solve(su: AlleySetup, bounds: Bounds, at: Attempt, ocp: AlleyOcp, w: np.ndar
     """One IPOPT run of ``ocp`` from ``w`` with the bounds' margin and limits."""
     planes = np.vstack([bounds.planes, np.tile([0.0, 0.0, 1e3],
                                                (ocp.half_planes - bounds.planes.shape[0], 1))])
+    shift = bounds.end_shift
     p = ocp.parameters(su.v, su.task.min_radius_m, (su.sigmas[1.0], su.sigmas[-1.0]),
-                       su.clearance + bounds.margin, su.stop - su.offset, at.th_end, polys,
+                       su.clearance + bounds.margin, su.stop - su.offset + np.array(shift[:2]),
+                       at.th_end + shift[2], polys,
                        planes, su.settings.weights.length, su.settings.weights.smoothness)
     return ocp.solve(w, p, _start_node(su, at.seed.directions[0]), bounds.hitch_max,
                      0.8 * math.radians(su.settings.end_hitch_deg), bounds.z_max, bounds.u_max)
@@ -246,11 +256,12 @@ def pack(su: AlleySetup, ocp: AlleyOcp, sd: Seed, polys: list[np.ndarray],
          req: float = 0.0) -> np.ndarray:
     """The decision vector at ``sd`` with fresh separating lines for its nodes (the best
     separating axes, the bodies ``req`` beyond them where the gap allows, when ``sd`` is a
-    solution already)."""
+    solution already or keeps clear of the yard: ``separated``)."""
     corners = [body_corners(node_states(x, d), su.v)[1:]
                for x, d in zip(sd.nodes, sd.directions, strict=True)]
-    lines = ([best_lines(c, pg, req) for c, pg in zip(corners, polys, strict=True)]
-             if sd.solved else [init_lines(c, pg) for c, pg in zip(corners, polys, strict=True)])
+    pairs = list(zip(corners, polys, strict=True))
+    lines = ([best_lines(c, pg, req) for c, pg in pairs] if sd.solved or sd.separated
+             else [init_lines(c, pg) for c, pg in pairs])
     return ocp.pack(sd.nodes, sd.inputs, sd.lengths, lines)
 
 
@@ -263,7 +274,9 @@ def resampled(sd: Seed | AlleySolution, n: int, source: str = "coarse") -> Seed:
         src, dst = np.linspace(0.0, 1.0, m + 1), np.linspace(0.0, 1.0, n + 1)
         nodes.append(np.column_stack([np.interp(dst, src, x[:, j]) for j in range(x.shape[1])]))
         inputs.append(u[np.minimum((np.arange(n) * m) // n, m - 1)])
-    return Seed(nodes, inputs, np.asarray(sd.lengths, dtype=float), sd.directions, source)
+    separated = isinstance(sd, Seed) and sd.separated
+    return Seed(nodes, inputs, np.asarray(sd.lengths, dtype=float), sd.directions, source,
+                separated=separated)
 
 
 def coarse(su: AlleySetup, at: Attempt) -> Coarse:
@@ -330,16 +343,37 @@ def _clearance_tightened(su: AlleySetup, bounds: Bounds, out: Outcome, refine: b
     return replace(bounds, chosen=chosen, planes=planes, margin=margin)
 
 
+def _end_corrected(su: AlleySetup, bounds: Bounds, out: Outcome) -> Bounds:
+    """``bounds`` with the OCP's end target moved against the certified trailer's end error
+    (in the OCP's frame): the OCP's RK4 trailer and the certified one (along the fitted
+    chain) part by a small, smooth amount, which a target moved by it takes back on the same
+    grid; the certificate still checks the true end."""
+    v = su.v
+    x, y, th0_w, th1_w = (float(c) for c in out.traces[-1].states[-1, :4])
+    th0, th1 = (float(su.to_map.heading_to_local(h)) for h in (th0_w, th1_w))
+    axle = (su.to_map.to_local(np.array([x, y]))
+            + v.coupling_offset_m * np.array([math.cos(th0), math.sin(th0)])
+            - v.trailer_wheelbase_m * np.array([math.cos(th1), math.sin(th1)]))
+    err = axle - (su.stop - su.offset)
+    err_th = math.remainder(th1 - su.slot.heading_rad, 2 * math.pi)
+    dx, dy, dth = bounds.end_shift
+    return replace(bounds, end_shift=(dx - float(err[0]), dy - float(err[1]), dth - err_th),
+                   corrections=bounds.corrections + 1)
+
+
 def tighten(su: AlleySetup, bounds: Bounds, out: Outcome) -> Tightened:
     """Stage 5 (outcome → bounds): tightened after a certificate shortfall (the OCP keeps its
     bounds at the nodes only); ``again`` False when re-solving cannot help."""
     # the OCP's RK4 trailer and the certified one part: the certificate's clearance is that
-    # of another trailer path, which a finer grid moves back; a margin on top would
-    # over-tighten (in a gap with little slack, to infeasibility)
-    parted = bool({"end_position", "end_trailer_heading"} & set(out.failed))
+    # of another trailer path, which a corrected end target or a finer grid moves back; a
+    # margin on top would over-tighten (in a gap with little slack, to infeasibility)
+    ended_apart = bool({"end_position", "end_trailer_heading"} & set(out.failed))
+    parted = ended_apart and bounds.corrections >= END_CORRECTIONS
+    if ended_apart and not parted:
+        bounds = _end_corrected(su, bounds, out)
     refine = parted and bounds.intervals < _MAX_INTERVALS
     if "clearance" in out.failed and su.task.yard is not None:
-        bounds = _clearance_tightened(su, bounds, out, refine)
+        bounds = _clearance_tightened(su, bounds, out, refine or ended_apart)
     if any(k.endswith(("curvature", "sharpness")) for k in out.failed):
         bounds = replace(bounds, z_max=bounds.z_max * (1.0 - 10 * _Z_MARGIN),
                          u_max=bounds.u_max * (1.0 - 10 * _U_MARGIN))

@@ -79,6 +79,9 @@ class Seed:
     solved: bool = False
     """The seed is a solution on the fine grid already (a plan's remaining legs): the coarse
     solve, which does a hand seed's global work, is skipped."""
+    separated: bool = False
+    """The seed's bodies keep clear of the yard at its nodes (a search path): its separating
+    lines are the best separating axes (as for a solution), not the centroid directions."""
 
 
 @dataclass(frozen=True)

@@ -177,6 +177,19 @@ def test_too_shallow_apron_is_infeasible_with_a_reason() -> None:
         assert {"attempts", "search"} <= set(res.verdict_details)
 
 
+def test_a_spent_budget_ends_with_the_optimiser_s_verdict(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # no seed once the plan's iterations are spent: a verdict in the user's terms, never a
+    # proof and never a silent success
+    monkeypatch.setattr(alley, "ITERATION_BUDGET", 0)
+    res = plan(_task(), ALLEY)
+    assert not res.success
+    assert res.verdict == "optimiser_failed"
+    assert "budget for this plan was spent" in res.reason
+    assert "necessary condition" not in res.reason
+    assert all(a["stopped"] and a["seeds"] == 0 for a in res.verdict_details["attempts"])
+
+
 def test_pieces_per_leg_give_the_union_s_solution(docked: tuple[PlanTask, PlanResult],
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
     # the forward leg down the aisle carries no separating lines: same optimum, fewer rows
