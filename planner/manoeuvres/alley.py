@@ -322,17 +322,19 @@ def _keep(problems: Problems, certified: CertifiedAlley) -> None:
         problems.certified[:] = kept[:REUSE_KEPT]
 
 
-ITERATION_BUDGET = 1500
-"""IPOPT iterations one plan may spend over all its seeds: once spent, no further seed is
-tried and the plan ends with the optimiser's verdict (``optimiser_failed``, never a proof).
-A seed that certifies takes a few hundred; what keeps failing past this rarely certifies
-later, and a verdict in seconds is worth more than one in minutes."""
+ITERATION_BUDGET = 1500.0
+"""IPOPT iterations one plan may spend over all its seeds, weighted by the problems' size
+(:func:`planner.manoeuvres.alley_report.work`: one unit an iteration of the one-cusp OCP on
+its first grid): once spent, no further solve is started and the plan ends with the
+optimiser's verdict (``optimiser_failed``, never a proof). A seed that certifies takes a few
+hundred; what keeps failing past this rarely certifies later, and a verdict in seconds is
+worth more than one in minutes."""
 
 
-def _spent(su: AlleySetup, more: int = 0) -> int:
-    """The IPOPT iterations this plan has spent (``more`` added first)."""
-    su.memo["iterations"] = su.memo.get("iterations", 0) + more
-    return int(su.memo["iterations"])
+def _spent(su: AlleySetup, more: float = 0.0) -> float:
+    """The work this plan has spent on finished seeds (``more`` added first)."""
+    su.memo["work"] = su.memo.get("work", 0.0) + more
+    return float(su.memo["work"])
 
 
 def _try_legs(su: AlleySetup, directions: tuple[float, ...], sources: tuple[SeedSource, ...]
@@ -346,7 +348,7 @@ def _try_legs(su: AlleySetup, directions: tuple[float, ...], sources: tuple[Seed
             if _spent(su) >= ITERATION_BUDGET:
                 return replace(tried, stopped=True)
             one = _solve_seed(su, sd, Tried(len(directions)))
-            _spent(su, one.iterations)
+            _spent(su, one.work)
             tried = _merged(tried, one)
             if tried.certified:
                 return tried
@@ -359,7 +361,8 @@ def _merged(tried: Tried, one: Tried) -> Tried:
     """``tried`` with one more seed's attempt ``one``: its last solve, its iterations, and
     its solution as the best when it fails no more certificates."""
     out = replace(tried, seeds=tried.seeds + 1, iterations=tried.iterations + one.iterations,
-                  last=one.last or tried.last, kept=one.kept or tried.kept)
+                  work=tried.work + one.work, last=one.last or tried.last,
+                  kept=one.kept or tried.kept, stopped=tried.stopped or one.stopped)
     return out.checked(*one.best) if one.best is not None else out
 
 
@@ -380,7 +383,7 @@ def _from_attempt(su: AlleySetup, at: Attempt, tried: Tried) -> Tried:
         c = coarse(su, at)
         if c.seed is None:
             return tried.ran(c.sol, pieces_named(su, at.bounds))
-        tried, start = replace(tried, iterations=tried.iterations + c.sol.iterations), c.seed
+        tried, start = tried.spent(c.sol), c.seed
     return _rounds(su, at, start, tried)
 
 
@@ -388,6 +391,8 @@ def _rounds(su: AlleySetup, at: Attempt, start: Seed, tried: Tried) -> Tried:
     """Solve, certify, tighten and solve again warm, a few rounds (module docstring)."""
     bounds, warm = at.bounds, None
     for _ in range(_ROUNDS):
+        if _spent(su) + tried.work >= ITERATION_BUDGET:
+            return replace(tried, stopped=True)
         warm = warm_start(su, at, bounds, start, warm)
         sol = fine(su, at, bounds, warm)
         tried = tried.ran(sol, pieces_named(su, bounds))

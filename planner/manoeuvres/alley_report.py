@@ -20,7 +20,8 @@ from planner.result import PlanResult, PlanStatus
 from planner.search import SearchResult
 from planner.settings import PlanSettings, PlanTask
 
-__all__ = ["Tried", "failed", "invalid", "result", "success_reason", "unreachable"]
+__all__ = ["WORK_NODES", "Tried", "failed", "invalid", "result", "success_reason",
+           "unreachable", "work"]
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,8 @@ class Tried:
     kept: tuple[str, ...] = ()
     """The pieces the last solve constrained."""
     iterations: int = 0
+    work: float = 0.0
+    """The iterations weighted by their problems' size (:func:`work`)."""
     seeds: int = 0
     """How many seeds were tried."""
     stopped: bool = False
@@ -50,13 +53,30 @@ class Tried:
 
     def ran(self, sol: AlleySolution, kept: tuple[str, ...]) -> Tried:
         """With ``sol`` as the last solve (its iterations counted), ``kept`` its pieces."""
-        return replace(self, last=sol, kept=kept, iterations=self.iterations + sol.iterations)
+        return replace(self.spent(sol), last=sol, kept=kept)
+
+    def spent(self, sol: AlleySolution) -> Tried:
+        """With ``sol``'s iterations and work counted."""
+        return replace(self, iterations=self.iterations + sol.iterations,
+                       work=self.work + work(sol))
 
     def checked(self, out: Outcome, sol: AlleySolution) -> Tried:
         """With ``sol`` as the best when it fails no more certificates than the best so far."""
         if self.best is None or len(out.failed) <= len(self.best[0].failed):
             return replace(self, best=(out, sol))
         return self
+
+
+WORK_NODES = 48
+"""Nodes (legs × intervals) of the problem whose iterations count one unit of :func:`work`:
+the one-cusp OCP on its first grid."""
+
+
+def work(sol: AlleySolution) -> float:
+    """``sol``'s IPOPT iterations weighted by its number of nodes over :data:`WORK_NODES` (an
+    iteration's cost grows with the nodes): a deterministic measure of the time spent."""
+    nodes = sum(x.shape[0] - 1 for x in sol.nodes)
+    return sol.iterations * nodes / WORK_NODES
 
 
 def invalid(task: PlanTask, settings: PlanSettings, reason: str, t0: float) -> PlanResult:
