@@ -322,7 +322,7 @@ def _keep(problems: Problems, certified: CertifiedAlley) -> None:
         problems.certified[:] = kept[:REUSE_KEPT]
 
 
-ITERATION_BUDGET = 1500.0
+ITERATION_BUDGET = 1100.0
 """IPOPT iterations one plan may spend over all its seeds, weighted by the problems' size
 (:func:`planner.manoeuvres.alley_report.work`: one unit an iteration of the one-cusp OCP on
 its first grid): once spent, no further solve is started and the plan ends with the
