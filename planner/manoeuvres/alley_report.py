@@ -20,7 +20,8 @@ from planner.result import PlanResult, PlanStatus
 from planner.search import SearchResult
 from planner.settings import PlanSettings, PlanTask
 
-__all__ = ["Tried", "failed", "invalid", "result", "success_reason", "unreachable"]
+__all__ = ["WORK_NODES", "Tried", "failed", "invalid", "result", "success_reason",
+           "unreachable", "work"]
 
 
 @dataclass(frozen=True)
@@ -33,8 +34,13 @@ class Tried:
     kept: tuple[str, ...] = ()
     """The pieces the last solve constrained."""
     iterations: int = 0
+    work: float = 0.0
+    """The iterations weighted by their problems' size (:func:`work`)."""
     seeds: int = 0
     """How many seeds were tried."""
+    stopped: bool = False
+    """Seeds were left untried: the plan's optimiser budget was spent
+    (:data:`planner.manoeuvres.alley.ITERATION_BUDGET`)."""
 
     @property
     def certified(self) -> bool:
@@ -47,13 +53,30 @@ class Tried:
 
     def ran(self, sol: AlleySolution, kept: tuple[str, ...]) -> Tried:
         """With ``sol`` as the last solve (its iterations counted), ``kept`` its pieces."""
-        return replace(self, last=sol, kept=kept, iterations=self.iterations + sol.iterations)
+        return replace(self.spent(sol), last=sol, kept=kept)
+
+    def spent(self, sol: AlleySolution) -> Tried:
+        """With ``sol``'s iterations and work counted."""
+        return replace(self, iterations=self.iterations + sol.iterations,
+                       work=self.work + work(sol))
 
     def checked(self, out: Outcome, sol: AlleySolution) -> Tried:
         """With ``sol`` as the best when it fails no more certificates than the best so far."""
         if self.best is None or len(out.failed) <= len(self.best[0].failed):
             return replace(self, best=(out, sol))
         return self
+
+
+WORK_NODES = 48
+"""Nodes (legs × intervals) of the problem whose iterations count one unit of :func:`work`:
+the one-cusp OCP on its first grid."""
+
+
+def work(sol: AlleySolution) -> float:
+    """``sol``'s IPOPT iterations weighted by its number of nodes over :data:`WORK_NODES` (an
+    iteration's cost grows with the nodes): a deterministic measure of the time spent."""
+    nodes = sum(x.shape[0] - 1 for x in sol.nodes)
+    return sol.iterations * nodes / WORK_NODES
 
 
 def invalid(task: PlanTask, settings: PlanSettings, reason: str, t0: float) -> PlanResult:
@@ -118,6 +141,8 @@ def _why(tried: Tried, task: PlanTask) -> str:
         if rest:
             parts.append("certificates failed: " + ", ".join(rest))
         return head + "; ".join(parts)
+    if tried.seeds == 0 and tried.stopped:
+        return head + "not tried (the optimiser's budget for this plan was spent)"
     if tried.seeds == 0:
         return head + "nothing was tried (no starting shape for these legs)"
     kept = ", ".join(tried.kept) or "nothing"
@@ -131,7 +156,7 @@ def _attempts(tries: list[Tried]) -> list[dict[str, Any]]:
     return [{"legs": tr.legs, "seeds": tr.seeds,
              "solver_status": tr.last.return_status if tr.last is not None else "not_solved",
              "certified_short": tr.best is not None, "constrained": list(tr.kept),
-             "iterations": tr.iterations} for tr in tries]
+             "iterations": tr.iterations, "stopped": tr.stopped} for tr in tries]
 
 
 def _evidence(found: SearchResult | None) -> tuple[str, str, dict[str, Any]]:
@@ -172,9 +197,10 @@ def failed(task: PlanTask, settings: PlanSettings, tries: list[Tried], iteration
         out, sol = solved[0].best  # type: ignore[misc]
         res = result(task, settings, out, sol, "infeasible", head + tail, iterations, t0)
         return replace(res, verdict=verdict, verdict_details=details)
+    ran = [tr for tr in tries if tr.seeds]
     if clause:
         text = head + tail
-    elif all(tr.infeasible for tr in tries):
+    elif ran and all(tr.infeasible for tr in ran):
         text = head + ("; every attempt was locally infeasible: the apron is likely too "
                        "shallow for this start (not a proof).")
     else:
