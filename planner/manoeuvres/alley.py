@@ -52,9 +52,9 @@ directions for the number of legs being tried, it yields
 length, and the directions; any grid: a seed on another grid is resampled) — lazily, since
 the loop stops at the first seed that solves. Sources are asked in order for every number of
 legs; a source that decides the number of legs itself (a search) yields nothing for the other
-counts. Today's one source is :func:`hand_seeds` (the geometric seeds of
-:mod:`planner.manoeuvres.alley_seed`, one per shape of :data:`SEED_SHAPES`); a global search
-goes first in the tuple.
+counts. The sources are :func:`search_seeds` (the global search's path, first) and
+:func:`hand_seeds` (the geometric seeds of :mod:`planner.manoeuvres.alley_seed`, one per shape
+of :data:`SEED_SHAPES`), in :data:`SEED_SOURCES`.
 
 Why one OCP over all legs: the cusp poses are the decisions that matter (where to stop, how
 far the tractor has swung away, the trailer's angle there), and each is only good in view of
