@@ -48,9 +48,9 @@ def test_parked_rigs_beside_wider_stalls_from_the_right(tmp_path: Path) -> None:
 
 def test_noise_ends_with_the_hitch_settled_in_the_stall(tmp_path: Path) -> None:
     # this seed's noise leaves the tractor more than 2° to the trailer at the stop (the
-    # tolerance): without the settling shuffle it fails the hitch check, with it every check
-    # passes
-    records = _study(tmp_path / "settle", (*NOISE, "plant.seed=7"),
+    # tolerance; of seeds 0-13 only 11 and 12 do): without the settling shuffle it fails the
+    # hitch check, with it every check passes
+    records = _study(tmp_path / "settle", (*NOISE, "plant.seed=12"),
                      "tracker.settle_hitch_deg=0,1.5")
     off, on = records
     assert off["status"] == "not_parked" and off["tracking"]["checks"]["hitch"] is False
