@@ -251,7 +251,7 @@ def _steered(angle: float, rate: float, h: float, samples: int, dmax: float) -> 
     held steering rate, as :meth:`SafetyMonitor._roll` integrates it: the model's δ̇ (the
     command's rate) is the input itself, so its RK4 stage slopes are all ``rate``."""
     for _ in range(samples):
-        angle = min(max(angle + h / 6 * (rate + 2 * rate + 2 * rate + rate), -dmax), dmax)
+        angle = min(max(rk4(lambda _: rate, angle, h), -dmax), dmax)
     return angle
 
 
